@@ -44,13 +44,13 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
     if instrument:
         coupling_step = coupling.step
         qfrc = robot.data.qfrc_applied
-        motor, spring = coupling.motor_dofs, coupling.spring_dofs
+        motor, output = coupling.motor_dofs, coupling.output_dofs
 
         def recording_step(dt):  # times the firmware, keeps the forces for the replay
             t = time.perf_counter()
             ok = coupling_step(dt)
             bank_time[0] += time.perf_counter() - t
-            forces.append(np.concatenate([qfrc[motor], qfrc[spring]]))
+            forces.append(np.concatenate([qfrc[motor], qfrc[output]]))
             return ok
 
         coupling.step = recording_step
@@ -84,7 +84,7 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
     sim_time = robot.time
     ticks = int(round(sim_time / robot.world.dt))
     contacts = robot.data.ncon
-    xml = (robot.world.xml, coupling.motor_dofs, coupling.spring_dofs)
+    xml = (robot.world.xml, coupling.motor_dofs, coupling.output_dofs)
     robot.close()
     per_tick = (bank_time[0] / ticks, packet_time[0] / ticks)
     return wall, sim_time, ticks, np.array(forces), xml, qpos0, qvel0, contacts, per_tick
@@ -93,7 +93,7 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
 def physics_alone(xml, qpos0, qvel0, torques):
     import mujoco
 
-    xml, motor_dofs, spring_dofs = xml
+    xml, motor_dofs, output_dofs = xml
     n = len(motor_dofs)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
@@ -102,7 +102,7 @@ def physics_alone(xml, qpos0, qvel0, torques):
     t0 = time.perf_counter()
     for tau in torques:  # the motor torques and the spring hysteresis, as the coupling applied
         data.qfrc_applied[motor_dofs] = tau[:n]
-        data.qfrc_applied[spring_dofs] = tau[n:]
+        data.qfrc_applied[output_dofs] = tau[n:]
         mujoco.mj_step(model, data)
     return time.perf_counter() - t0, len(torques) * model.opt.timestep
 

@@ -53,11 +53,13 @@ def test_mujoco_joint_params_follow_the_specs_and_reach_the_stand_model():
     assert p["spring"]["range"] == (-0.6, 0.6)
     stand = TestStand("free")
     m = stand.model
-    motor, spring = m.joint("motor"), m.joint("spring")
+    motor, spring = m.joint("motor"), m.tendon("spring")
     assert m.dof_armature[motor.dofadr[0]] == pytest.approx(p["motor"]["armature"])
-    assert m.dof_frictionloss[motor.dofadr[0]] == pytest.approx(p["motor"]["frictionloss"])
-    assert m.jnt_stiffness[spring.id] == pytest.approx(12.0)
-    np.testing.assert_allclose(m.jnt_range[spring.id], [-0.6, 0.6])
+    # the coupling applies the gear's friction itself and took it out of MuJoCo's model
+    assert stand.coupling.drive[1, 0] == pytest.approx(p["motor"]["frictionloss"])
+    assert m.dof_frictionloss[motor.dofadr[0]] == 0.0
+    assert m.tendon_stiffness[spring.id] == pytest.approx(12.0)
+    np.testing.assert_allclose(m.tendon_range[spring.id], [-0.6, 0.6])
     np.testing.assert_allclose(m.jnt_range[motor.id], [-math.pi / 2, math.pi / 2])
 
 
@@ -343,7 +345,7 @@ def test_bank_cascade_matches_three_pid_loops(strategy):
         pos = round(oa / res) * res
         effort = 12.0 * (round(ma / res) * res - pos)
         p = pids["position"].update(0.4, pos)
-        v = pids["velocity"].update(f32(-0.3), ov)
+        v = pids["velocity"].update(f32(-0.3), mv)  # the velocity loop sees the motor side
         into = f32(0.2) + (p if strategy in (2, 4) else 0.0) + (v if strategy == 2 else 0.0)
         e = pids["effort"].update(into, effort)
         pwm = e + (v if strategy in (3, 4) else 0.0) + (p if strategy == 3 else 0.0)

@@ -213,11 +213,12 @@ def test_sign_conventions_agree_with_mujoco():
     for _ in range(100):
         fbk = stand.group.get_next_feedback()
     mujoco.mj_forward(stand.model, stand.data)
-    spring_dof = stand.model.joint("spring").dofadr[0]
+    output_dof = stand.model.joint("output").dofadr[0]
     truth = stand.truth()
     assert fbk.effort[0] == pytest.approx(2.0, abs=0.05)
     assert truth["deflection"] > 0 and truth["motor_angle"] > 0  # wound up the positive way
-    assert stand.data.qfrc_passive[spring_dof] == pytest.approx(
+    # MuJoCo's spring pushes the output the positive way by k times the deflection
+    assert stand.data.qfrc_passive[output_dof] == pytest.approx(
         12.0 * truth["deflection"], rel=0.01
     )
 
@@ -231,26 +232,31 @@ def test_coupling_drives_several_modules_like_separate_stands():
     p = mujoco_joint_params()
     m, s = p["motor"], p["spring"]
 
-    def bench(i):
+    def bench(i):  # the rotor listed before the output this time: the order must not matter
         return f"""
-        <body name="housing{i}" pos="{i} 0 0"><body name="gear{i}">
+        <body name="gear{i}">
           <joint name="motor{i}" type="hinge" axis="0 1 0" armature="{m["armature"]}"
                  frictionloss="{m["frictionloss"]}" damping="{m["damping"]}" limited="true"
                  range="{m["range"][0]} {m["range"][1]}"/>
-          <inertial pos="0 0 0" mass="0.01" diaginertia="1e-6 1e-6 1e-6"/>
-          <body name="output{i}">
-            <joint name="spring{i}" type="hinge" axis="0 1 0" stiffness="{s["stiffness"]}"
-                   damping="{s["damping"]}" limited="true" range="{s["range"][0]} {s["range"][1]}"/>
+          <inertial pos="0 0 0" mass="0.01" diaginertia="1e-6 1e-6 1e-6"/></body>
+        <body name="housing{i}" pos="{i} 0 0"><body name="output{i}">
+            <joint name="out{i}" type="hinge" axis="0 1 0"/>
             <inertial pos="0 0 0" mass="0.1" diaginertia="7e-5 7e-5 7e-5"/>
-          </body></body></body>"""
+          </body></body>"""
+
+    def spring(i):
+        return f"""
+        <fixed name="spring{i}" stiffness="{s["stiffness"]}" damping="{s["damping"]}"
+               limited="true" range="{s["range"][0]} {s["range"][1]}">
+          <joint joint="motor{i}" coef="1"/><joint joint="out{i}" coef="-1"/></fixed>"""
 
     xml = f"""<mujoco><compiler angle="radian"/>
       <option timestep="0.001" integrator="implicitfast"/>
-      <worldbody>{bench(0)}{bench(1)}</worldbody></mujoco>"""
+      <worldbody>{bench(0)}{bench(1)}</worldbody><tendon>{spring(0)}{spring(1)}</tendon></mujoco>"""
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     bank = ActuatorBank(2, noise=False)
-    coupling = MujocoCoupling(model, data, bank, ["motor0", "motor1"], ["spring0", "spring1"])
+    coupling = MujocoCoupling(model, data, bank, ["motor0", "motor1"], ["out0", "out1"])
     cmd = sim.GroupCommand(2)
     cmd.position = [0.4, -0.3]
     bank.apply_command(cmd)
@@ -267,6 +273,118 @@ def test_coupling_drives_several_modules_like_separate_stands():
     expected = [stand.truth()["output_angle"] for stand in stands]
     np.testing.assert_allclose(coupling.output_angles(), expected, atol=1e-9)
     with pytest.raises(ValueError, match="no joint"):
-        MujocoCoupling(model, data, bank, ["motor0", "nope"], ["spring0", "spring1"])
+        MujocoCoupling(model, data, bank, ["motor0", "nope"], ["out0", "out1"])
     with pytest.raises(ValueError, match="2 modules"):
-        MujocoCoupling(model, data, bank, ["motor0"], ["spring0"])
+        MujocoCoupling(model, data, bank, ["motor0"], ["out0"])
+
+
+class _ConstantTorque:
+    """A stand-in bank: the same motor torque at every step, no hysteresis."""
+
+    def __init__(self, torque):
+        self.n, self.torque = 1, torque
+        self.hysteresis_torque = np.zeros(1)
+
+    def step(self, dt, qm, vm, qo, vo):
+        return np.full(1, self.torque)
+
+
+def _rotor_model(friction=0.05, armature=0.018):
+    return f"""<mujoco><option timestep="0.001" integrator="implicitfast" gravity="0 0 0"/>
+      <worldbody>
+        <body name="gear"><joint name="motor" type="hinge" axis="0 0 1" armature="{armature}"
+              frictionloss="{friction}"/>
+          <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-12 1e-12 1e-12"/></body>
+        <body name="load"><joint name="out" type="hinge" axis="0 0 1"/>
+          <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>
+      </worldbody>
+      <tendon><fixed name="spring" stiffness="0" damping="0">
+        <joint joint="motor" coef="1"/><joint joint="out" coef="-1"/></fixed></tendon>
+    </mujoco>"""
+
+
+@pytest.mark.parametrize(
+    "torque, v0, expected",
+    [
+        (0.03, 0.0, lambda t: 0.0 * t),  # below the friction: stiction holds it
+        (-0.049, 0.0, lambda t: 0.0 * t),
+        (0.2, 0.0, lambda t: (0.2 - 0.05) / 0.018 * t),  # above: (tau - Fc) / J
+        (-0.2, 0.0, lambda t: (-0.2 + 0.05) / 0.018 * t),
+        (0.0, 1.0, lambda t: np.maximum(1.0 - 0.05 / 0.018 * t, 0.0)),  # coasts to a stop
+    ],
+)
+def test_the_coupling_applies_coulomb_friction_with_stiction(torque, v0, expected):
+    """The gear friction the coupling applies against analytic Coulomb friction."""
+    import mujoco
+
+    from seasnake_edu.actuator import MujocoCoupling
+
+    model = mujoco.MjModel.from_xml_string(_rotor_model())
+    data = mujoco.MjData(model)
+    coupling = MujocoCoupling(model, data, _ConstantTorque(torque), ["motor"], ["out"])
+    np.testing.assert_allclose(coupling.drive[:, 0], [0.018 + 1e-12, 0.05, 0.0, 0.0])
+    data.qvel[model.joint("motor").dofadr[0]] = v0
+    velocities = []
+    for _ in range(800):
+        coupling.apply()
+        mujoco.mj_step(model, data)
+        velocities.append(data.qvel[model.joint("motor").dofadr[0]])
+    t = np.arange(1, 801) * 1e-3
+    np.testing.assert_allclose(velocities, expected(t), atol=0.05 / 0.018 * 1e-3 + 1e-9)
+    assert velocities[-1] == pytest.approx(float(expected(t[-1])), abs=1e-9)
+
+
+def test_the_coupling_refuses_a_motor_side_inside_the_chain():
+    """Two hinges in series (the motor side carrying the output) cannot take the friction."""
+    import mujoco
+
+    from seasnake_edu.actuator import MujocoCoupling
+
+    xml = """<mujoco><worldbody><body name="gear"><joint name="motor" type="hinge"/>
+      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="load"><joint name="out" type="hinge"/>
+      <inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body></body></worldbody></mujoco>"""
+    model = mujoco.MjModel.from_xml_string(xml)
+    with pytest.raises(ValueError, match="body of its own"):
+        MujocoCoupling(model, mujoco.MjData(model), _ConstantTorque(0.0), ["motor"], ["out"])
+    model = mujoco.MjModel.from_xml_string(
+        _rotor_model().replace("<tendon>", "<!--").replace("</tendon>", "-->")
+    )
+    with pytest.raises(ValueError, match="no spring"):
+        MujocoCoupling(model, mujoco.MjData(model), _ConstantTorque(0.0), ["motor"], ["out"])
+
+
+@pytest.mark.parametrize("feedback, bound", [("motor", (0.0, 0.05)), ("output", (0.15, 10.0))])
+def test_a_velocity_loop_across_the_spring_makes_a_light_load_ring(feedback, bound):
+    """Strategy 4's velocity loop drives the PWM; closed on the output velocity, across the
+    spring, it makes the bare output ring (a non-collocated loop), closed on the motor side
+    (the default) it follows a 0.5 Hz sine to a few hundredths of a rad/s."""
+    from dataclasses import replace
+
+    from seasnake_edu.specs.actuator import SEA_SNAKE_DRIVETRAIN
+
+    drivetrain = replace(SEA_SNAKE_DRIVETRAIN, velocity_feedback=feedback)
+    stand = TestStand("free", drivetrain=drivetrain, noise=False, feedback_frequency=1000)
+    stand.group.command_lifetime = 0
+    cmd = sim.GroupCommand(1)
+    errors = []
+    for k in range(3000):
+        t = k / 1000
+        if k % 10 == 0:  # targets at 100 Hz, as a control loop sends them
+            cmd.position = 0.5 * np.sin(np.pi * t)
+            cmd.velocity = 0.5 * np.pi * np.cos(np.pi * t)
+            stand.group.send_command(cmd)
+        stand.group.get_next_feedback()
+        if k > 1000:
+            errors.append(stand.truth()["output_velocity"] - 0.5 * np.pi * np.cos(np.pi * t))
+    rms = float(np.sqrt(np.mean(np.square(errors))))
+    assert bound[0] < rms < bound[1], f"velocity loop on the {feedback}: rms error {rms:.3f} rad/s"
+
+
+def test_the_velocity_feedback_must_be_motor_or_output():
+    from dataclasses import replace
+
+    from seasnake_edu.specs.actuator import SEA_SNAKE_DRIVETRAIN
+
+    with pytest.raises(ValueError, match="'motor' or 'output'"):
+        replace(SEA_SNAKE_DRIVETRAIN, velocity_feedback="spring")

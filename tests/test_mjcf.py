@@ -29,12 +29,17 @@ def body_poses(model, data, names):
     return out
 
 
-def set_joints(model, data, assembly, motor, spring):
+def joint_address(model, name):
+    j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    assert j >= 0, f"no joint {name}"
+    return model.jnt_qposadr[j], model.jnt_dofadr[j]
+
+
+def set_joints(model, data, assembly, output, motor=None):
+    motor = output if motor is None else motor
     for k, name in enumerate(assembly.module_names):
-        jm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_motor")
-        js = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_spring")
-        data.qpos[model.jnt_qposadr[jm]] = motor[k]
-        data.qpos[model.jnt_qposadr[js]] = spring[k]
+        data.qpos[joint_address(model, f"{name}_output")[0]] = output[k]
+        data.qpos[joint_address(model, f"{name}_motor")[0]] = motor[k]
     mujoco.mj_kinematics(model, data)
 
 
@@ -47,7 +52,7 @@ def test_body_poses_equal_pinocchio_fk_with_springs_at_rest(make):
     names = [link.name for link in assembly.links]
     root = assembly.root.name
     for q in (np.zeros(assembly.n_joints), rng.uniform(-1.4, 1.4, assembly.n_joints)):
-        set_joints(model, data, assembly, q, np.zeros_like(q))
+        set_joints(model, data, assembly, q)
         mj = body_poses(model, data, names)
         pin = kin.frames(q)
         base = np.linalg.inv(mj[root])  # Pinocchio's frames are in the root's frame
@@ -55,24 +60,34 @@ def test_body_poses_equal_pinocchio_fk_with_springs_at_rest(make):
             np.testing.assert_allclose(base @ mj[name], pin[name], atol=1e-9, err_msg=name)
 
 
-def test_output_angle_is_motor_angle_plus_deflection():
+def test_poses_follow_the_output_angles_and_the_spring_is_the_deflection():
+    """The chain moves with the output hinges alone; the spring tendon's length is HEBI's
+    deflection, motor side - output."""
     assembly = snake(6)
     model, data = compile_model(assembly)
     kin = SnakeKinematics(assembly)
     rng = np.random.default_rng(4)
-    motor, spring = rng.uniform(-1, 1, 6), rng.uniform(-0.5, 0.5, 6)
-    set_joints(model, data, assembly, motor, spring)
+    output, motor = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6)
+    set_joints(model, data, assembly, output, motor)
+    mujoco.mj_tendon(model, data)
     mj = body_poses(model, data, assembly.module_names)
-    pin = kin.body_frames(motor + spring)
+    pin = kin.body_frames(output)
     base = np.linalg.inv(body_poses(model, data, ["head"])["head"])
     for k, name in enumerate(assembly.module_names):
         np.testing.assert_allclose(base @ mj[name], pin[k], atol=1e-9, err_msg=name)
+        t = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, f"{name}_spring")
+        assert data.ten_length[t] == pytest.approx(motor[k] - output[k], abs=1e-12)
 
 
 def test_mass_and_inertia_match_the_links():
     assembly = snake(16)
     model, _ = compile_model(assembly)
-    assert model.body_mass.sum() == pytest.approx(assembly.mass, rel=1e-12)
+    rotors = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{n}_rotor")
+              for n in assembly.module_names]  # fmt: skip
+    assert model.body_mass.sum() - model.body_mass[rotors].sum() == pytest.approx(
+        assembly.mass, rel=1e-12
+    )
+    assert model.body_mass[rotors].sum() < 1e-4 * assembly.mass, "the rotors are all armature"
     for link in assembly.links:
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, link.name)
         assert model.body_mass[b] == pytest.approx(link.mass, rel=1e-12)
@@ -82,40 +97,114 @@ def test_mass_and_inertia_match_the_links():
         )
 
 
-def test_two_hinges_per_module_carry_the_drivetrain_numbers():
+def test_two_hinges_and_a_spring_per_module_carry_the_drivetrain_numbers():
     model, _ = compile_model(snake(3))
     types = model.jnt_type
     assert types[0] == mujoco.mjtJoint.mjJNT_FREE
-    assert model.njnt == 1 + 2 * 3 and model.nu == 3
+    assert model.njnt == 1 + 2 * 3 and model.ntendon == 3 and model.nu == 3
     for name in ("SA01", "SA02", "SA03"):
         jm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_motor")
-        js = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_spring")
-        assert js == jm + 1, "the deflection hinge follows the motor-side hinge"
+        jo = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{name}_output")
+        t = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, f"{name}_spring")
+        assert model.jnt_bodyid[jo] == mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+        rotor = model.jnt_bodyid[jm]
+        assert model.body_parentid[rotor] == 0, "the rotor hangs from the world"
         dm = model.jnt_dofadr[jm]
         assert model.dof_armature[dm] == pytest.approx(0.018)
         assert model.dof_frictionloss[dm] == pytest.approx(0.05)
-        assert model.jnt_stiffness[js] == pytest.approx(12.0)
-        np.testing.assert_allclose(model.jnt_range[js], (-0.6, 0.6))
-        np.testing.assert_allclose(model.jnt_axis[jm], model.jnt_axis[js])
+        assert model.dof_damping[dm] == pytest.approx(0.01)
+        np.testing.assert_allclose(model.jnt_range[jm], (-1.5708, 1.5708))
+        assert model.tendon_stiffness[t] == pytest.approx(12.0)
+        assert model.tendon_damping[t] == pytest.approx(0.02)
+        np.testing.assert_allclose(model.tendon_range[t], (-0.6, 0.6))
+        assert model.tendon_limited[t]
 
 
 def test_a_spring_wound_by_a_torque_deflects_by_torque_over_k():
-    """Static check of the series spring: hold the motor side, load the output, read k."""
+    """Static check of the spring: hold the motor side, load the output, read k."""
     assembly = snake(1, head=True, tail=False)
     model, data = compile_model(assembly, floating=False, ground=False)
     model.opt.gravity[:] = 0
-    jm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "SA01_motor")
-    js = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "SA01_spring")
-    model.jnt_range[js] = (-1.0, 1.0)
-    model.dof_damping[model.jnt_dofadr[js]] = 0.05  # settle quickly
+    qm, vm = joint_address(model, "SA01_motor")
+    qo, vo = joint_address(model, "SA01_output")
+    model.dof_damping[vo] = 0.05  # settle quickly
     model.dof_frictionloss[:] = 0
     tau = 1.2
     for _ in range(20000):
-        data.qfrc_applied[model.jnt_dofadr[js]] = tau
-        data.qpos[model.jnt_qposadr[jm]] = 0.0
-        data.qvel[model.jnt_dofadr[jm]] = 0.0
+        data.qfrc_applied[vo] = tau
+        data.qpos[qm] = 0.0
+        data.qvel[vm] = 0.0
         mujoco.mj_step(model, data)
-    assert data.qpos[model.jnt_qposadr[js]] == pytest.approx(tau / 12.0, rel=1e-3)
+    assert data.qpos[qo] == pytest.approx(tau / 12.0, rel=1e-3)
+
+
+def _series_model(xml: str) -> str:
+    """The same robot with each module's hinges in series in the chain: the motor-side hinge,
+    then a deflection hinge (output - motor side) carrying the spring."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(xml)
+    world = root.find("worldbody")
+    springs = {t.get("name")[: -len("_spring")]: t for t in root.find("tendon")}
+    root.remove(root.find("tendon"))
+    for eq in root.findall("equality"):
+        root.remove(eq)
+    for body in list(world.iter("body")):
+        out = body.find("joint")
+        if out is None or not out.get("name", "").endswith("_output"):
+            continue
+        name = out.get("name")[: -len("_output")]
+        rotor = world.find(f"body[@name='{name}_rotor']")
+        motor = rotor.find("joint")
+        world.remove(rotor)
+        motor.set("axis", out.get("axis"))
+        t = springs[name]
+        out.set("name", f"{name}_deflection")
+        for key in ("stiffness", "damping", "range"):
+            out.set(key, t.get(key))
+        body.insert(list(body).index(out), motor)
+    return ET.tostring(root, encoding="unicode")
+
+
+def test_the_spring_tendon_model_equals_two_hinges_in_series():
+    """The rotor outside the chain is a change of coordinates, not of dynamics: driven by the
+    same motor torques under gravity, the series-hinge model gives the same output angles.
+
+    Integrated with RK4 (explicit, so invariant under a linear change of coordinates) and
+    without the motor's Coulomb friction, whose soft-constraint regularisation depends on
+    the coordinates."""
+    assembly = snake(5)
+    params = {**PARAMS, "motor": {**PARAMS["motor"], "frictionloss": 0.0}}
+    xml = assembly.to_mjcf(joint_params=params, floating=False, ground=False, timestep=1e-4)
+    xml = xml.replace('integrator="implicitfast"', 'integrator="RK4"')
+    tendon = mujoco.MjModel.from_xml_string(xml)
+    series = mujoco.MjModel.from_xml_string(_series_model(xml))
+    assert series.ntendon == 0 and series.njnt == tendon.njnt
+    dt, dm = mujoco.MjData(tendon), mujoco.MjData(series)
+    names = assembly.module_names
+    t_motor = [joint_address(tendon, f"{n}_motor") for n in names]
+    t_out = [joint_address(tendon, f"{n}_output") for n in names]
+    s_motor = [joint_address(series, f"{n}_motor") for n in names]
+    s_defl = [joint_address(series, f"{n}_deflection") for n in names]
+    rng = np.random.default_rng(8)
+    amp, freq = rng.uniform(0.5, 2.0, len(names)), rng.uniform(0.5, 3.0, len(names))
+    worst = 0.0
+    for k in range(5000):
+        tau = amp * np.sin(2 * np.pi * freq * k * 1e-4)
+        for i in range(len(names)):
+            dt.qfrc_applied[t_motor[i][1]] = tau[i]
+            dm.qfrc_applied[s_motor[i][1]] = tau[i]
+        mujoco.mj_step(tendon, dt)
+        mujoco.mj_step(series, dm)
+        for i in range(len(names)):
+            out_t = dt.qpos[t_out[i][0]]
+            out_s = dm.qpos[s_motor[i][0]] + dm.qpos[s_defl[i][0]]
+            worst = max(
+                worst, abs(out_t - out_s), abs(dt.qpos[t_motor[i][0]] - dm.qpos[s_motor[i][0]])
+            )
+    moved = np.ptp([dt.qpos[a] for a, _ in t_out])
+    assert moved > 0.05, "the torques must move the joints for the comparison to mean anything"
+    assert worst < 1e-7, f"the two models' angles differ by up to {worst:.2e} rad"
 
 
 def test_robot_touches_only_the_ground_by_default():
@@ -178,7 +267,7 @@ def test_the_default_drivetrain_is_the_actuator_models():
     expected = mujoco_joint_params()
     model = mujoco.MjModel.from_xml_string(snake(2).to_mjcf())
     jm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "SA02_motor")
-    js = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "SA02_spring")
+    t = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "SA02_spring")
     assert model.dof_armature[model.jnt_dofadr[jm]] == pytest.approx(expected["motor"]["armature"])
-    assert model.jnt_stiffness[js] == pytest.approx(expected["spring"]["stiffness"])
+    assert model.tendon_stiffness[t] == pytest.approx(expected["spring"]["stiffness"])
     np.testing.assert_allclose(model.jnt_range[jm], expected["motor"]["range"])

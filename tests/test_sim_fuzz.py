@@ -69,9 +69,10 @@ def test_fuzzed_command_streams_never_crash_nor_put_nan_in_the_state():
             assert np.isfinite(d.ctrl).all() and np.isfinite(d.qfrc_applied).all()
         assert refused > 20 and accepted > 200, (refused, accepted)
         assert d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == len(robot.trips)
-        limits = robot.model.jnt_range[1:]
+        motors = [robot.model.joint(f"{name}_motor").id for name in robot.names]
+        limits = robot.model.jnt_range[motors]
         qpos = d.qpos[robot.world.motor_qpos]
-        assert np.all(np.abs(qpos) < np.abs(limits[::2, 1]) + 0.1), "joints stay near their range"
+        assert np.all(np.abs(qpos) < limits[:, 1] + 0.1), "joints stay near their range"
     finally:
         robot.close()
 

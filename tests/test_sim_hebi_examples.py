@@ -39,6 +39,11 @@ def test_there_are_example_scripts():
 def test_example_script_runs(script, workdir, monkeypatch, capsys):
     # The examples wait 2 s for the lookup to fill; the simulated network is there at once.
     monkeypatch.setattr(time, "sleep", lambda s: None)
+    log = workdir / "logs" / "exampleLog.hebilog"
+    if script.stem == "02c_feedback_loading_log" and not log.is_file():
+        # it reads the log 02b writes; under pytest-xdist 02b may have run in another worker
+        runpy.run_path(str(script.with_name("02b_feedback_w_logging.py")), run_name="__main__")
+        capsys.readouterr()
     try:
         runpy.run_path(str(script), run_name="__main__")
     except SystemExit as stop:

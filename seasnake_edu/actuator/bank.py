@@ -24,12 +24,16 @@ output adds to the effort target, the velocity and effort loop outputs add up to
 A NaN target switches its loop off; with every target off the module is limp.
 
 Coupling to MuJoCo, once per physics step (``qm``/``vm``: the motor-side hinges' qpos/qvel
-addresses, ``qs``/``vs``: the deflection hinges', as in :class:`TestStand`)::
+addresses, ``qo``/``vo``: the output hinges', as in :class:`TestStand`; MuJoCo's spring
+tendon between them gives the linear spring ``k``)::
 
-    tau = bank.step(dt, qpos[qm], qvel[vm], qpos[qm] + qpos[qs], qvel[vm] + qvel[vs])
-    qfrc_applied[vm] = tau                      # motor torque at the gear output
-    qfrc_applied[vs] = bank.hysteresis_torque   # rubber beyond its stiffness k
+    tau = bank.step(dt, qpos[qm], qvel[vm], qpos[qo], qvel[vo])
+    h = bank.hysteresis_torque                  # rubber beyond its stiffness k, on the output
+    qfrc_applied[vm] = tau - h                  # motor torque at the gear output
+    qfrc_applied[vo] = h
     mujoco.mj_step(model, data)
+
+:class:`MujocoCoupling` does this and adds the gear's Coulomb friction at ``vm``.
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ _SETTINGS_FIELDS = (
 def mujoco_joint_params(
     module=SEA_SNAKE_MODULE, drivetrain: DrivetrainSpec = SEA_SNAKE_DRIVETRAIN
 ) -> dict:
-    """MuJoCo joint attributes of one module's two hinges (motor side, then spring).
+    """MuJoCo attributes of one module's motor-side hinge and of its spring.
 
     Returns
     -------
@@ -64,9 +68,10 @@ def mujoco_joint_params(
         "spring": {"stiffness", "damping", "range"}}``. The motor-side hinge is the gear
         output: ``armature`` is the rotor inertia reflected through the gear (J N²),
         ``frictionloss`` the geartrain's Coulomb friction, ``damping`` its viscous friction,
-        ``range`` the module's joint range. The spring hinge carries the deflection:
-        ``stiffness`` is k (MuJoCo integrates the linear spring), ``range`` ±max deflection.
-        Output angle = motor-side angle + deflection.
+        ``range`` the module's joint range. The spring joins the motor side to the output
+        hinge (in :meth:`~seasnake_edu.description.Assembly.to_mjcf`, a tendon whose length is
+        the deflection, motor side - output): ``stiffness`` is k (MuJoCo integrates the linear
+        spring), ``range`` ±max deflection.
 
     Examples
     --------
@@ -228,6 +233,7 @@ class ActuatorBank:
         self._inv_res = 1.0 / self._res
         self._enc_noise = d.encoder.noise
         self._vel_noise = 0.01  # assumption: rad/s std of the firmware's velocity estimate
+        self._velocity_from_motor = d.velocity_feedback == "motor"
         self._cur_noise = d.encoder.current_noise
         self._tick_tol = self.tick * (1 + 1e-9)
         self._tick_due = self.tick * (1 - 1e-9)
@@ -336,6 +342,7 @@ class ActuatorBank:
         C[K.C_ENC_NOISE], C[K.C_VEL_NOISE] = self._enc_noise, self._vel_noise
         C[K.C_CUR_NOISE], C[K.C_VOLTS] = self._cur_noise, self._volts
         C[K.C_KE_N], C[K.C_KT_EFF] = self._ke_n, self._kt_eff
+        C[K.C_VEL_FROM_MOTOR] = float(self._velocity_from_motor)
         self._K, self._B, self._L, self._C = K, B, L, C
         self._F = np.zeros((2, K.F_COUNT), dtype=np.int64)
         self._work = np.zeros((2, 3, n))
@@ -672,13 +679,16 @@ class ActuatorBank:
         s, n = self._state, self.n
         res, inv_res = self._res, self._inv_res
         angles = np.array((s["output_angle"], s["motor_angle"]))
+        loop_vel = s["motor_velocity" if self._velocity_from_motor else "output_velocity"]
         if self.noise:
             w = self._rng.standard_normal((4, n))
             angles += self._enc_noise * w[0:2]
             vel = s["output_velocity"] + self._vel_noise * w[2]
+            loop_vel = loop_vel + self._vel_noise * w[2]
             cur = self.current + self._cur_noise * w[3]
         else:
             vel = s["output_velocity"].copy()
+            loop_vel = loop_vel.copy()
             cur = self.current.copy()
         angles *= inv_res
         counts = np.rint(angles, out=angles)
@@ -688,7 +698,7 @@ class ActuatorBank:
         effort = self.spring_constant * deflection
         self._sensed_position, self._sensed_velocity = out, vel
         self._sensed_deflection, self._sensed_effort, self._sensed_current = deflection, effort, cur
-        pv_m = np.array((out, vel))  # a new array: the loops keep it as "previous measurement"
+        pv_m = np.array((out, loop_vel))  # new: the loops keep it as "previous measurement"
         y = pid_step(self._gd_pv, self._pid_pv, self._pv_t, pv_m, off=self._pv_off)
         out_p, out_v = y[0], y[1]
         eff_t = self._eff_base + self._p_to_effort * out_p
@@ -739,13 +749,12 @@ class ActuatorBank:
         output (motor shaft / 349), ``output_angle`` the output shaft. Returns the torque
         (N·m, shape (n,)) to apply on the motor-side hinge; afterwards
         :attr:`hysteresis_torque` holds the rubber's torque beyond ``k * deflection``, which
-        the engine applies, as it is, as a generalized force on the deflection hinge.
+        the engine applies along the spring (on the output, and reversed on the motor side).
 
         Sign conventions (HEBI's): ``deflection`` = motor-side angle - output angle (pre-spring
         minus post-spring), positive when the module pushes its load in the positive direction;
-        the spring torque delivered to the output is ``k * deflection + hysteresis_torque``.
-        The deflection hinge's own coordinate is output - motor side = -deflection, so its
-        MuJoCo stiffness ``k`` gives exactly ``k * deflection`` on it.
+        the spring torque delivered to the output is ``k * deflection + hysteresis_torque``
+        (in MuJoCo, a tendon of length motor side - output and stiffness ``k``).
         """
         if not 0 < dt <= self._tick_tol:
             raise ValueError(f"dt must lie in (0, {self.tick}] s, got {dt}")
@@ -796,24 +805,25 @@ class ActuatorBank:
         self.hysteresis_torque = h
         return self._kt_eff * current
 
-    def step_mujoco(self, dt, qpos, qvel, qfrc_applied, index) -> bool:
+    def step_mujoco(self, dt, qpos, qvel, qfrc_applied, index, drive) -> bool:
         """:meth:`step` reading and writing MuJoCo's arrays directly (the compiled bank only).
 
-        ``index`` (4, n) intp: the motor-side hinges' qpos and dof addresses, then the spring
-        hinges'. Writes the motor torque at the motor-side dofs and :attr:`hysteresis_torque`
-        at the spring dofs of ``qfrc_applied`` (as :class:`MujocoCoupling` does around
-        :meth:`step`); the torques stay in :attr:`motor_torque`. Returns whether every
-        torque is finite. :meth:`kernel_call` gives the same step as one direct call.
+        ``index`` (4, n) intp: the motor-side hinges' qpos and dof addresses, then the output
+        hinges'; ``drive`` (4, n) float: each motor side's inertia, Coulomb friction, spring
+        stiffness and damping (:class:`MujocoCoupling` reads them from the model). Writes what
+        :meth:`MujocoCoupling.apply` writes; the torques stay in :attr:`motor_torque`. Returns
+        whether every torque is finite. :meth:`kernel_call` gives the same step as one direct
+        call.
         """
         return self._call_kernel(
-            dt, self._K.FULL, self._kernel[1], (qpos, qvel, qfrc_applied, index)
+            dt, self._K.FULL, self._kernel[1], (qpos, qvel, qfrc_applied, index, drive)
         )
 
-    def kernel_call(self, qpos, qvel, qfrc_applied, index):
+    def kernel_call(self, qpos, qvel, qfrc_applied, index, drive):
         """``(fn, args)`` such that ``fn(dt, 0, *args)`` is one step of :meth:`step_mujoco`
         when it returns 0 (all torques finite) or 1 (not); any other value is a status that
         :meth:`finish_kernel_call` must handle. For the 1 kHz loop of a simulated robot."""
-        return self._kernel[1], (*self._args, qpos, qvel, qfrc_applied, index)
+        return self._kernel[1], (*self._args, qpos, qvel, qfrc_applied, index, drive)
 
     def finish_kernel_call(self, status, dt, fn, args) -> bool:
         """Complete a kernel step that returned ``status`` > 1; returns whether it is finite."""

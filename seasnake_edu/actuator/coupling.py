@@ -1,9 +1,20 @@
 """``MujocoCoupling``: an :class:`ActuatorBank` driving the hinge pairs of a MuJoCo model.
 
-Each module is two hinges in series on the same axis (see :func:`mujoco_joint_params`): the
-motor side, then the spring. Before every ``mj_step`` :meth:`MujocoCoupling.apply` reads the
-hinges, steps the bank and writes the motor torque and the rubber's hysteresis torque into
-``data.qfrc_applied`` at those hinges' degrees of freedom (and nowhere else).
+Each module is two hinges joined by the spring (see :func:`mujoco_joint_params`): the motor
+side (gear output) and the output. Before every ``mj_step`` :meth:`MujocoCoupling.apply` reads
+the hinges, steps the bank and writes the motor torque and the rubber's hysteresis torque into
+``data.qfrc_applied`` at those hinges' degrees of freedom (and nowhere else). The hysteresis
+torque acts along the spring, like the spring itself: on the output, and reversed on the motor
+side.
+
+The coupling also takes the gear's Coulomb friction over from MuJoCo: it reads each motor
+side's ``frictionloss`` from the model, sets it to zero there, and applies the same friction
+as a force, exactly (stiction: the force that stops the hinge within the step, up to the
+friction; sliding: the friction). A motor side that hangs from the world on a body of its own
+(as :meth:`~seasnake_edu.description.Assembly.to_mjcf` and the test stand build it) feels no
+force but the motor's, the spring's and its own damping, so the force that stops it is known
+before the step; MuJoCo's friction constraint would cost a row of the constraint solver per
+module at every step.
 """
 
 from __future__ import annotations
@@ -12,14 +23,14 @@ import numpy as np
 
 
 class MujocoCoupling:
-    """Connect ``bank`` to the named motor-side and spring hinges of a MuJoCo model.
+    """Connect ``bank`` to the named motor-side and output hinges of a MuJoCo model.
 
     Parameters
     ----------
     model, data : mujoco.MjModel, mujoco.MjData
     bank : ActuatorBank
         One entry per module, in the order of the joint names.
-    motor_joints, spring_joints : sequence of str
+    motor_joints, output_joints : sequence of str
         Hinge names, module by module.
 
     Examples
@@ -27,16 +38,16 @@ class MujocoCoupling:
     >>> import mujoco
     >>> from seasnake_edu.actuator import TestStand
     >>> stand = TestStand("free")
-    >>> stand.coupling.motor_dofs, stand.coupling.spring_dofs
-    (array([0]), array([1]))
+    >>> stand.coupling.motor_dofs, stand.coupling.output_dofs
+    (array([1]), array([0]))
     """
 
-    def __init__(self, model, data, bank, motor_joints, spring_joints):
-        motor_joints, spring_joints = list(motor_joints), list(spring_joints)
-        if len(motor_joints) != bank.n or len(spring_joints) != bank.n:
+    def __init__(self, model, data, bank, motor_joints, output_joints):
+        motor_joints, output_joints = list(motor_joints), list(output_joints)
+        if len(motor_joints) != bank.n or len(output_joints) != bank.n:
             raise ValueError(
                 f"the bank has {bank.n} modules but {len(motor_joints)} motor and "
-                f"{len(spring_joints)} spring joints were named"
+                f"{len(output_joints)} output joints were named"
             )
         import mujoco
 
@@ -54,7 +65,10 @@ class MujocoCoupling:
 
         self.model, self.data, self.bank = model, data, bank
         self.motor_qpos, self.motor_dofs = address(motor_joints)
-        self.spring_qpos, self.spring_dofs = address(spring_joints)
+        self.output_qpos, self.output_dofs = address(output_joints)
+        self.drive = _drive_table(model, data, self.motor_dofs, self.output_dofs, motor_joints)
+        model.dof_frictionloss[self.motor_dofs] = 0.0  # applied here instead, see above
+        self._tau = np.zeros(bank.n)
         # A compiled bank reads qpos/qvel and writes qfrc_applied itself, in one call; the
         # arrays are views into MjData, which never reallocates them. Any other bank (or one
         # whose step was replaced) goes through its step().
@@ -65,10 +79,10 @@ class MujocoCoupling:
         )
         if self._compiled:
             self._index = np.array(
-                [self.motor_qpos, self.motor_dofs, self.spring_qpos, self.spring_dofs],
+                [self.motor_qpos, self.motor_dofs, self.output_qpos, self.output_dofs],
                 dtype=np.intp,
             )
-            self._io = (data.qpos, data.qvel, data.qfrc_applied, self._index)
+            self._io = (data.qpos, data.qvel, data.qfrc_applied, self._index, self.drive)
             self._step_mujoco = bank.step_mujoco
             self._fn, self._args = bank.kernel_call(*self._io)
             self._finish = bank.finish_kernel_call
@@ -84,11 +98,18 @@ class MujocoCoupling:
             self._step_mujoco(step, *self._io)
             return self.bank.motor_torque.copy()
         d = self.data
-        qm, qs = d.qpos[self.motor_qpos], d.qpos[self.spring_qpos]
-        vm, vs = d.qvel[self.motor_dofs], d.qvel[self.spring_dofs]
-        tau = self.bank.step(step, qm, vm, qm + qs, vm + vs)
-        d.qfrc_applied[self.motor_dofs] = tau
-        d.qfrc_applied[self.spring_dofs] = self.bank.hysteresis_torque
+        qm, qo = d.qpos[self.motor_qpos], d.qpos[self.output_qpos]
+        vm, vo = d.qvel[self.motor_dofs], d.qvel[self.output_dofs]
+        tau = self.bank.step(step, qm, vm, qo, vo)
+        h = self.bank.hysteresis_torque
+        inertia, friction, stiffness, damping = self.drive
+        motor_side = tau - h
+        spring = stiffness * (qm - qo)
+        spring += damping * (vm - vo)
+        stop = -((motor_side - spring) + inertia * vm / step)  # as kernel.motor_friction
+        d.qfrc_applied[self.motor_dofs] = motor_side + np.clip(stop, -friction, friction)
+        d.qfrc_applied[self.output_dofs] = h
+        self._tau = tau
         return tau
 
     def step(self, dt: float) -> bool:
@@ -117,10 +138,53 @@ class MujocoCoupling:
         return step
 
     def torques(self):
-        """The motor torques of the last step (N·m, (n,))."""
-        d = self.data
-        return d.qfrc_applied[self.motor_dofs].copy()
+        """The motor torques of the last step (N·m, (n,)), as MuJoCo was given them."""
+        return (self.bank.motor_torque if self._compiled else self._tau).copy()
 
     def output_angles(self):
-        """Output angle of each module (motor side + spring hinge), rad."""
-        return self.data.qpos[self.motor_qpos] + self.data.qpos[self.spring_qpos]
+        """Output angle of each module, rad."""
+        return self.data.qpos[self.output_qpos].copy()
+
+
+def _drive_table(model, data, motor_dofs, output_dofs, names) -> np.ndarray:
+    """(4, n): each motor side's inertia, Coulomb friction, spring stiffness and damping.
+
+    The spring is the fixed tendon that joins the motor-side hinge (+1) to the output (-1).
+    """
+    import mujoco
+
+    table = np.zeros((4, len(motor_dofs)))
+    mujoco.mj_forward(model, data)  # the mass matrix, for the motor side's inertia
+    mass_matrix = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, mass_matrix)
+    for j, (dof, out, name) in enumerate(zip(motor_dofs, output_dofs, names, strict=True)):
+        if model.dof_parentid[dof] >= 0 or np.count_nonzero(model.dof_parentid == dof):
+            raise ValueError(
+                f"the motor-side hinge {name!r} must turn a body of its own hung from the world "
+                "(nothing above it or below it in the tree)"
+            )
+        spring = None
+        for t in range(model.ntendon):
+            adr, num = model.tendon_adr[t], model.tendon_num[t]
+            wraps = {
+                (int(model.wrap_objid[a]), float(model.wrap_prm[a])) for a in range(adr, adr + num)
+            }
+            if model.wrap_type[adr] == mujoco.mjtWrap.mjWRAP_JOINT and wraps == {
+                (int(model.dof_jntid[dof]), 1.0),
+                (int(model.dof_jntid[out]), -1.0),
+            }:
+                spring = t
+        if spring is None:
+            raise ValueError(
+                f"no spring for {name!r}: a fixed tendon of coefficients +1 on the motor-side "
+                "hinge and -1 on the output hinge"
+            )
+        if np.any(model.tendon_lengthspring[spring] != 0):
+            raise ValueError(f"the spring of {name!r} must be at rest at zero deflection")
+        table[:, j] = (
+            mass_matrix[dof, dof],  # armature and the rotor body's own inertia
+            model.dof_frictionloss[dof],
+            model.tendon_stiffness[spring],
+            model.tendon_damping[spring],
+        )
+    return table

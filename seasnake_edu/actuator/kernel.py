@@ -74,8 +74,8 @@ F_KEYS = ("_clip_t", "_clip_o", "_filter_t", "_filter_y", "_has_dz", "_has_kd", 
 (C_RES, C_INV_RES, C_ENC_NOISE, C_VEL_NOISE, C_CUR_NOISE, C_VOLTS, C_KE_N, C_KT_EFF, C_DECAY,
  C_MAXWELL_GAIN, C_DT, C_SINCE, C_TICK, C_TICK_DUE, C_TICK_TOL, C_R_WH, C_R_HA, C_CAP_W,
  C_CAP_H, C_AMBIENT, C_R25, C_ALPHA, C_T_REF, C_MAX_CURRENT, C_WINDING_LIMIT, C_DERATING_SPAN,
- C_TEMP_NOISE, C_RATIO, C_MOTOR_RES, C_VOLTAGE_NOISE, C_BOARD_BASE,
- C_COUNT) = range(32)  # fmt: skip
+ C_TEMP_NOISE, C_RATIO, C_MOTOR_RES, C_VOLTAGE_NOISE, C_BOARD_BASE, C_VEL_FROM_MOTOR,
+ C_COUNT) = range(33)  # fmt: skip
 I_TICKS, I_I2_STEPS, I_NOISE_POS, I_NOISY, I_THERMAL_TICKS, I_COUNT = range(6)
 
 # modes of a call, and the statuses it returns
@@ -202,15 +202,18 @@ def _firmware(B, L, F, C, noise, pos, noisy, work):
     res, inv_res = C[C_RES], C[C_INV_RES]
     enc, veln, curn = C[C_ENC_NOISE], C[C_VEL_NOISE], C[C_CUR_NOISE]
     meas, off = work[0], work[1]  # (3, n) each: measurements and "loop off" flags
+    motor_vel = C[C_VEL_FROM_MOTOR] != 0.0
     for j in range(n):
         a0 = B[B_OUT_ANGLE, j]
         a1 = B[B_MOTOR_ANGLE, j]
         vel = B[B_OUT_VEL, j]
+        loop_vel = B[B_MOTOR_VEL, j] if motor_vel else vel
         cur = B[B_CURRENT, j]
         if noisy:
             a0 = a0 + enc * noise[pos + j]
             a1 = a1 + enc * noise[pos + n + j]
             vel = vel + veln * noise[pos + 2 * n + j]
+            loop_vel = loop_vel + veln * noise[pos + 2 * n + j]
             cur = cur + curn * noise[pos + 3 * n + j]
         a0 *= inv_res
         a1 *= inv_res
@@ -224,7 +227,7 @@ def _firmware(B, L, F, C, noise, pos, noisy, work):
         B[B_EFFORT, j] = effort
         B[B_SENSED_CURRENT, j] = cur
         meas[0, j] = out
-        meas[1, j] = vel
+        meas[1, j] = loop_vel
         meas[2, j] = effort
         pt, vt = B[B_POS_TARGET, j], B[B_VEL_TARGET, j]
         off[0, j] = 1.0 if pt != pt else 0.0
@@ -481,15 +484,39 @@ def tick_arrays(dt, mode, B, L, F, C, I, noise, work, x):
     return _tick(dt, mode, B, L, F, C, I, noise, work)
 
 
+# rows of the ``drive`` array of tick_mujoco: what MuJoCo's model says of each motor side
+DRIVE_INERTIA, DRIVE_FRICTION, DRIVE_STIFFNESS, DRIVE_DAMPING, DRIVE_COUNT = range(5)
+
+
 @njit(cache=True)
-def tick_mujoco(dt, mode, B, L, F, C, I, noise, work, qpos, qvel, qfrc, idx):
+def motor_friction(dt, inertia, friction, force, motor_velocity):
+    """The gear's Coulomb friction on a motor side with no other constraint, for one step.
+
+    ``force`` is every other generalised force on the motor-side hinge (motor torque, spring);
+    the friction is what would stop the hinge within this step (stiction), at most
+    ``friction`` either way (sliding). MuJoCo's own damping of the hinge, implicit in its
+    integrator, does not change the force that stops it.
+    """
+    stop = -(force + inertia * motor_velocity / dt)
+    if stop > friction:
+        return friction
+    if stop < -friction:
+        return -friction
+    return stop
+
+
+@njit(cache=True)
+def tick_mujoco(dt, mode, B, L, F, C, I, noise, work, qpos, qvel, qfrc, idx, drive):
     """One bank step reading MuJoCo's ``qpos``/``qvel`` and writing ``qfrc_applied``.
 
-    ``idx`` (4, n): the motor-side hinges' qpos and dof addresses, then the spring hinges'.
+    ``idx`` (4, n): the motor-side hinges' qpos and dof addresses, then the output hinges'.
+    ``drive`` (``DRIVE_COUNT``, n): each motor side's inertia, Coulomb friction, and the
+    stiffness and damping of its spring (see :class:`MujocoCoupling`).
     ``mode``: ``FULL`` (read the state, run the firmware when a tick is due, the electrics)
     or ``FIRMWARE_ONLY`` (one firmware tick on the state last read).
-    When the electrics ran, writes the motor torque at the motor-side dofs and the hysteresis
-    torque at the spring dofs (as :meth:`MujocoCoupling.apply`). Returns ``OK``,
+    When the electrics ran, writes the generalised forces of :meth:`MujocoCoupling.apply`:
+    the motor torque less the rubber's hysteresis torque, plus the gear friction, at the
+    motor-side dofs, the hysteresis torque at the output dofs. Returns ``OK``,
     ``NOT_FINITE`` (a torque is not finite), or, with nothing changed but what is said,
     ``BAD_DT``, ``NEW_DT`` (the caller sets ``C_DECAY``/``C_MAXWELL_GAIN``/``C_DT``) or
     ``NEED_NOISE`` (refill the noise block); every 10th firmware tick also runs the thermal
@@ -500,15 +527,20 @@ def tick_mujoco(dt, mode, B, L, F, C, I, noise, work, qpos, qvel, qfrc, idx):
     n = B.shape[1]
     if mode == FULL:
         for j in range(n):
-            qm = qpos[idx[0, j]]
-            vm = qvel[idx[1, j]]
-            B[B_MOTOR_ANGLE, j] = qm
-            B[B_MOTOR_VEL, j] = vm
-            B[B_OUT_ANGLE, j] = qm + qpos[idx[2, j]]
-            B[B_OUT_VEL, j] = vm + qvel[idx[3, j]]
+            B[B_MOTOR_ANGLE, j] = qpos[idx[0, j]]
+            B[B_MOTOR_VEL, j] = qvel[idx[1, j]]
+            B[B_OUT_ANGLE, j] = qpos[idx[2, j]]
+            B[B_OUT_VEL, j] = qvel[idx[3, j]]
     status = _tick(dt, mode, B, L, F, C, I, noise, work)
     if status == OK or status == NOT_FINITE:
         for j in range(n):
-            qfrc[idx[1, j]] = B[B_TAU, j]
+            vm = B[B_MOTOR_VEL, j]
+            tau = B[B_TAU, j] - B[B_HYSTERESIS, j]
+            spring = drive[DRIVE_STIFFNESS, j] * (B[B_MOTOR_ANGLE, j] - B[B_OUT_ANGLE, j])
+            spring += drive[DRIVE_DAMPING, j] * (vm - B[B_OUT_VEL, j])
+            tau += motor_friction(
+                dt, drive[DRIVE_INERTIA, j], drive[DRIVE_FRICTION, j], tau - spring, vm
+            )
+            qfrc[idx[1, j]] = tau
             qfrc[idx[3, j]] = B[B_HYSTERESIS, j]
     return status

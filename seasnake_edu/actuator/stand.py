@@ -1,7 +1,8 @@
 """``TestStand``: one SEA module clamped to a bench, driving a load, simulated in MuJoCo at 1 kHz.
 
-The module's input housing is fixed to the world. Its two hinges (motor side, spring; see
-:func:`mujoco_joint_params`) turn about the world's y axis; the load hangs on the output:
+The module's input housing is fixed to the world. Its two hinges (the motor side and the
+output, joined by the spring, a tendon; see :func:`mujoco_joint_params`) turn about the
+world's y axis; the load hangs on the output:
 
 - ``"free"``: only the module's own output half (``output_inertia``),
 - ``"locked"``: the output held at 0 by a stiff joint constraint (output angle = 0),
@@ -48,29 +49,35 @@ def _mjcf(load, sizes, params, dt):
     equality = ""
     if load == "locked":
         equality = (
-            '<equality><joint joint1="spring" joint2="motor" polycoef="0 -1 0 0 0" '
+            '<equality><joint joint1="output" polycoef="0 0 0 0 0" '
             'solref="0.002 1" solimp="0.99 0.999 0.001"/></equality>'
         )
     return f"""
 <mujoco model="sea_test_stand">
-  <compiler angle="radian"/>
+  <compiler angle="radian" autolimits="true"/>
   <option timestep="{dt}" integrator="implicitfast" gravity="0 0 -9.81"/>
   <worldbody>
     <body name="housing">
-      <body name="gear">
-        <joint name="motor" type="hinge" axis="0 1 0" armature="{m["armature"]}"
-               frictionloss="{m["frictionloss"]}" damping="{m["damping"]}"
-               limited="true" range="{m["range"][0]} {m["range"][1]}"/>
-        <inertial pos="0 0 0" mass="0.01" diaginertia="1e-6 1e-6 1e-6"/>
-        <body name="output">
-          <joint name="spring" type="hinge" axis="0 1 0" stiffness="{s["stiffness"]}"
-                 damping="{s["damping"]}" limited="true" range="{s["range"][0]} {s["range"][1]}"/>
-          <inertial pos="0 0 0" mass="0.1" diaginertia="{out_i} {out_i} {out_i}"/>
-          {extra}
-        </body>
+      <body name="output">
+        <joint name="output" type="hinge" axis="0 1 0"/>
+        <inertial pos="0 0 0" mass="0.1" diaginertia="{out_i} {out_i} {out_i}"/>
+        {extra}
       </body>
     </body>
+    <body name="gear">
+      <joint name="motor" type="hinge" axis="0 1 0" armature="{m["armature"]}"
+             frictionloss="{m["frictionloss"]}" damping="{m["damping"]}"
+             range="{m["range"][0]} {m["range"][1]}"/>
+      <inertial pos="0 0 0" mass="0.01" diaginertia="1e-6 1e-6 1e-6"/>
+    </body>
   </worldbody>
+  <tendon>
+    <fixed name="spring" stiffness="{s["stiffness"]}" damping="{s["damping"]}"
+           range="{s["range"][0]} {s["range"][1]}">
+      <joint joint="motor" coef="1"/>
+      <joint joint="output" coef="-1"/>
+    </fixed>
+  </tendon>
   {equality}
 </mujoco>
 """
@@ -139,10 +146,10 @@ class TestStand:
         self._mj_step = mujoco.mj_step
         self.bank = ActuatorBank(1, module=module, drivetrain=drivetrain, seed=seed, noise=noise)
         self._qm = self.model.jnt_qposadr[self.model.joint("motor").id]
-        self._qs = self.model.jnt_qposadr[self.model.joint("spring").id]
+        self._qo = self.model.jnt_qposadr[self.model.joint("output").id]
         self._vm = self.model.jnt_dofadr[self.model.joint("motor").id]
-        self._vs = self.model.jnt_dofadr[self.model.joint("spring").id]
-        self.coupling = MujocoCoupling(self.model, self.data, self.bank, ["motor"], ["spring"])
+        self._vo = self.model.jnt_dofadr[self.model.joint("output").id]
+        self.coupling = MujocoCoupling(self.model, self.data, self.bank, ["motor"], ["output"])
         self._steps = 0
         self._pending = 0.0
         self.size = 1
@@ -192,18 +199,18 @@ class TestStand:
         spring delivers to the output, hysteresis included.
         """
         d = self.data
-        qm, qs = float(d.qpos[self._qm]), float(d.qpos[self._qs])
-        vm, vs = float(d.qvel[self._vm]), float(d.qvel[self._vs])
+        qm, qo = float(d.qpos[self._qm]), float(d.qpos[self._qo])
+        vm, vo = float(d.qvel[self._vm]), float(d.qvel[self._vo])
         k = self.bank.drivetrain.spring.stiffness
         t = self.bank.truth()
         return {
             "time": self.time,
-            "output_angle": qm + qs,
-            "output_velocity": vm + vs,
+            "output_angle": qo,
+            "output_velocity": vo,
             "motor_angle": qm,
             "motor_velocity": vm,
-            "deflection": -qs,
-            "spring_torque": -k * qs + float(self.bank.hysteresis_torque[0]),
+            "deflection": qm - qo,
+            "spring_torque": k * (qm - qo) + float(self.bank.hysteresis_torque[0]),
             "current": float(t["current"][0]),
             "pwm": float(t["pwm"][0]),
             "winding_temperature": float(t["winding_temperature"][0]),

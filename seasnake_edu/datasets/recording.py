@@ -24,8 +24,9 @@ import numpy as np
 from .synthetic import _smooth_weights
 from .trial import Trial
 
-FORMAT_VERSION = 1
-"""Bumped when the recording changes, so stale cached trials are not reused."""
+FORMAT_VERSION = 2
+"""Bumped when the recording changes, so stale cached trials are not reused (a change of the
+simulated robot's model or parameters changes :func:`simulator_fingerprint` by itself)."""
 
 _GAITS = (
     "slithering",
@@ -59,6 +60,21 @@ def _parse(name):
     if name in _GAITS:
         return [name], 1.0
     raise ValueError(f"unknown trial {name!r}; known: {', '.join(mocap_trial_names())}")
+
+
+def simulator_fingerprint() -> str:
+    """A short hash of what a recording depends on: the simulated snake's MuJoCo model, the
+    drivetrain and IMU parameters and :data:`FORMAT_VERSION`; part of a cached trial's name."""
+    import hashlib
+
+    from ..description import snake
+    from ..specs import SEA_SNAKE_IMU
+    from ..specs.actuator import SEA_SNAKE_DRIVETRAIN
+
+    text = "\n".join(
+        (snake(16).to_mjcf(), repr(SEA_SNAKE_DRIVETRAIN), repr(SEA_SNAKE_IMU), str(FORMAT_VERSION))
+    )
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def cache_dir() -> Path:
@@ -201,7 +217,8 @@ def mocap_trial(name, seed=0, duration=60.0, dt=0.02, refresh=False) -> Trial:
         ``commanded_velocity``, ``true_joint_angles`` and ``true_head_orientation``.
     """
     _parse(name)  # unknown names fail before anything is simulated
-    path = cache_dir() / f"{name}_seed{seed}_{duration:g}s_{1 / dt:g}Hz_v{FORMAT_VERSION}.npz"
+    stem = f"{name}_seed{seed}_{duration:g}s_{1 / dt:g}Hz_{simulator_fingerprint()}"
+    path = cache_dir() / f"{stem}.npz"
     if path.exists() and not refresh:
         try:
             return Trial.load(path)

@@ -4,12 +4,18 @@ The model is generated from the same :class:`~seasnake_edu.description.Link`
 objects as the URDF, so with every spring at rest its body poses equal the
 URDF's forward kinematics. What MuJoCo adds to the URDF:
 
-* **Two hinges per module**, on the same axis through the joint centre: first
-  the *motor-side* hinge ``SAxx_motor`` (the gear output; its ``armature`` is
+* **Two hinges per module and the spring between them**: the *output* hinge
+  ``SAxx_output`` in the chain (the angle the URDF's ``SAxx_joint`` stands for),
+  and the *motor-side* hinge ``SAxx_motor`` (the gear output; its ``armature`` is
   the rotor inertia reflected through the gearbox, plus gear friction and
-  damping), then the *deflection* hinge ``SAxx_spring`` (the rubber spring, a
-  joint ``stiffness``). The output angle that the URDF's ``SAxx_joint`` stands
-  for is the sum of the two. Their parameters come from
+  damping), coupled by the rubber spring, a fixed tendon ``SAxx_spring`` whose
+  length is HEBI's deflection (motor side - output) and whose ``stiffness`` is
+  the spring's. The motor-side hinge turns a body of its own, ``SAxx_rotor``,
+  hung from the world: MuJoCo's armature is a diagonal term of the mass matrix,
+  so the rotor's inertia never coupled to the body's motion anyway, and outside
+  the chain it leaves the chain one degree of freedom per module (this halves
+  the cost of a physics step against two hinges in series, with the same
+  dynamics). Their parameters come from
   :func:`seasnake_edu.actuator.mujoco_joint_params`, the same function the
   actuator model uses, so the test stand and the robot share one drivetrain.
 * A motor actuator per module on the motor-side hinge (``ctrl`` is the gear
@@ -212,8 +218,9 @@ def to_mjcf(
         Add accelerometer/gyro sensors at the IMU sites and frame sensors at the
         marker.
     jam_constraints : bool
-        Add, per module, an inactive equality ``SAxx_jam`` (motor-side angle +
-        deflection = constant) that a simulator switches on to jam the joint.
+        Add, per module, an inactive equality ``SAxx_jam`` (output angle =
+        constant, the constant in ``eq_data[0]``) that a simulator switches on to
+        jam the joint.
 
     Returns
     -------
@@ -234,8 +241,8 @@ def to_mjcf(
     ...                     "range": (-1.57, 1.57)},
     ...           "spring": {"stiffness": 12.0, "damping": 0.0, "range": (-0.6, 0.6)}}
     >>> model = mujoco.MjModel.from_xml_string(snake(4).to_mjcf(joint_params=params))
-    >>> model.njnt, model.nu  # a freejoint, then two hinges per module
-    (9, 4)
+    >>> model.njnt, model.ntendon, model.nu  # a freejoint, two hinges and a spring per module
+    (9, 4, 4)
     """
     if not (np.isfinite(timestep) and timestep > 0):
         raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
@@ -293,6 +300,7 @@ def to_mjcf(
 
     bodies: dict[str | None, ET.Element] = {None: world}
     actuators, imu_sites = [], []
+    motor_sides = []  # (module name, joint parameters), hung from the world below
     for link in assembly.links:  # parts are listed parents first
         parent_el = bodies[link.parent]
         body = ET.SubElement(parent_el, "body", name=link.name)
@@ -302,28 +310,8 @@ def to_mjcf(
         if link.joint is not None:
             params = _joint_params_for(link.part, joint_params)
             axis = _fmt(link.axis)
-            m, s = params["motor"], params["spring"]
-            ET.SubElement(
-                body,
-                "joint",
-                name=f"{link.name}_motor",
-                type="hinge",
-                axis=axis,
-                armature=_fmt([m["armature"]]),
-                frictionloss=_fmt([m["frictionloss"]]),
-                damping=_fmt([m["damping"]]),
-                range=_fmt(m["range"]),
-            )
-            ET.SubElement(
-                body,
-                "joint",
-                name=f"{link.name}_spring",
-                type="hinge",
-                axis=axis,
-                stiffness=_fmt([s["stiffness"]]),
-                damping=_fmt([s["damping"]]),
-                range=_fmt(s["range"]),
-            )
+            ET.SubElement(body, "joint", name=f"{link.name}_output", type="hinge", axis=axis)
+            motor_sides.append((link.name, params))
             actuators.append(link.name)
         if link.mass > 0:
             inertia = link.inertia
@@ -360,17 +348,47 @@ def to_mjcf(
             )
         bodies[link.name] = body
 
+    spring_tendons = ET.Element("tendon")
+    for name, params in motor_sides:
+        m, s = params["motor"], params["spring"]
+        rotor = ET.SubElement(world, "body", name=f"{name}_rotor")
+        ET.SubElement(
+            rotor,
+            "joint",
+            name=f"{name}_motor",
+            type="hinge",
+            axis="0 0 1",
+            armature=_fmt([m["armature"]]),
+            frictionloss=_fmt([m["frictionloss"]]),
+            damping=_fmt([m["damping"]]),
+            range=_fmt(m["range"]),
+        )
+        # MuJoCo needs a moving body to have mass; this one's is negligible next to the
+        # armature (1e-9 of 0.018 kg·m² for the SEA module).
+        ET.SubElement(rotor, "inertial", pos="0 0 0", mass="1e-6", diaginertia="1e-11 1e-11 1e-11")
+        tendon = ET.SubElement(
+            spring_tendons,
+            "fixed",
+            name=f"{name}_spring",
+            stiffness=_fmt([s["stiffness"]]),
+            damping=_fmt([s["damping"]]),
+            range=_fmt(s["range"]),
+        )
+        ET.SubElement(tendon, "joint", joint=f"{name}_motor", coef="1")
+        ET.SubElement(tendon, "joint", joint=f"{name}_output", coef="-1")
+    if motor_sides:
+        mj.append(spring_tendons)
+
     if actuators and jam_constraints:
         eq = ET.SubElement(mj, "equality")
         for name in actuators:
-            # motor = c0 - spring, i.e. output angle = c0; c0 is set when the jam starts.
+            # output angle = eq_data[0] (its qpos0 is 0); the simulator sets it when a jam starts
             ET.SubElement(
                 eq,
                 "joint",
                 name=f"{name}_jam",
-                joint1=f"{name}_motor",
-                joint2=f"{name}_spring",
-                polycoef="0 -1 0 0 0",
+                joint1=f"{name}_output",
+                polycoef="0 0 0 0 0",
                 active="false",
                 solref="0.002 1",
                 solimp="0.99 0.999 0.001",

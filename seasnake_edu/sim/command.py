@@ -70,12 +70,27 @@ def _unset_value(dtype):
     return np.nan
 
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+_PLAIN_TARGETS = frozenset({"position", "velocity", "effort"})
+
+
 def as_array(name: str, value, n: int, dtype, allow_inf: bool = False) -> np.ndarray:
     """Convert ``value`` (a scalar, broadcast, or n values) into an (n,) array of ``dtype``.
 
     Raises ``TypeError`` for non-numeric values and ``ValueError`` for a wrong count or, unless
     ``allow_inf``, an infinite value.
     """
+    if type(value) is np.ndarray and value.shape == (n,) and value.dtype.kind == "f":
+        # the common case in a control loop, a float array of the right size: copied, cast
+        # and checked; anything it cannot accept goes on to the checks below for the message
+        if value.dtype == dtype:
+            out = value.copy()
+        elif dtype is np.float32 and not (np.abs(value) > _FLOAT32_MAX).any():
+            out = value.astype(dtype)  # (NaN compares False: it passes, as it should)
+        else:
+            out = None
+        if out is not None and (allow_inf or not np.isinf(out).any()):
+            return out
     if isinstance(value, str | bytes):
         raise TypeError(f"{name} must be numeric, got the string {value!r}")
     try:
@@ -197,6 +212,12 @@ class GroupCommand:
             self._values[name] = np.full(self._n, _unset_value(dtype), dtype=dtype)
             self._set[name] = np.zeros(self._n, dtype=bool)
             self._assigned[name] = False
+            return
+        if name in _PLAIN_TARGETS:  # no limits of their own to check: the quick way
+            arr = as_array(name, value, self._n, dtype)
+            self._values[name] = arr
+            self._assigned[name] = True
+            self._set[name] = ~np.isnan(arr)
             return
         if name == "control_strategy":
             value = self._strategy_numbers(value)

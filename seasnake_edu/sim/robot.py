@@ -226,7 +226,7 @@ class SimulatedRobot:
             self.world.data,
             bank,
             [f"{n}_motor" for n in self.names],
-            [f"{n}_spring" for n in self.names],
+            [f"{n}_output" for n in self.names],
         )
         self.feedback_frequency = feedback_frequency
         self.command_lifetime = command_lifetime
@@ -304,6 +304,9 @@ class SimulatedRobot:
         self._finish_snapshot()
         diverged = (
             d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number != unstable
+            # MuJoCo resets the data on a bad acceleration, warning counters included, so a
+            # second divergence can leave the count as it was: the clock going back tells
+            or d.time < saved[0] + (ticks - 0.5) * dt
             or not w.is_finite()
             or np.abs(d.qvel).max() > MAX_SPEED
         )
@@ -450,8 +453,8 @@ class SimulatedRobot:
         if eq < 0:
             raise ValueError("this model was built without jam constraints (jam_constraints=False)")
         if on:
-            # polycoef: motor = c0 - spring, so the output angle stays at c0.
-            m.eq_data[eq, 0] = d.qpos[w.motor_qpos[i]] + d.qpos[w.spring_qpos[i]]
+            # the constraint holds the output angle at eq_data[0] (its qpos0 is 0)
+            m.eq_data[eq, 0] = d.qpos[w.output_qpos[i]]
         d.eq_active[eq] = bool(on)
 
     def reset_module(self, module, duration: float | None = None):

@@ -1,7 +1,7 @@
 """The MuJoCo world of a simulated robot: its model, data and the index arrays into them.
 
 :class:`World` compiles :meth:`Assembly.to_mjcf` and finds, once, where each
-module's motor-side and deflection hinges, actuator, IMU sensors and body live
+module's motor-side and output hinges, actuator, IMU sensors and body live
 in MuJoCo's arrays, so the robot's 1 kHz loop only does vectorised reads and
 writes.
 """
@@ -51,7 +51,7 @@ class World:
     Attributes
     ----------
     model, data : mujoco.MjModel, mujoco.MjData
-    motor_qpos, spring_qpos, motor_dof, spring_dof : (N,) int arrays
+    motor_qpos, output_qpos, motor_dof, output_dof : (N,) int arrays
         Addresses of each module's two hinges in ``qpos`` and ``qvel``.
     accel_adr, gyro_adr : (N,) int arrays
         Addresses of the IMU sensors in ``sensordata`` (3 values each).
@@ -67,8 +67,8 @@ class World:
     ...                     "range": (-1.57, 1.57)},
     ...           "spring": {"stiffness": 12.0, "damping": 0.0, "range": (-0.6, 0.6)}}
     >>> world = World(snake(4), joint_params=params)
-    >>> world.motor_qpos.tolist(), world.spring_qpos.tolist()
-    ([7, 9, 11, 13], [8, 10, 12, 14])
+    >>> world.output_qpos.tolist(), world.motor_qpos.tolist()  # the chain first, then the rotors
+    ([7, 8, 9, 10], [11, 12, 13, 14])
     """
 
     def __init__(self, assembly, joint_params=None, **mjcf_options):
@@ -92,11 +92,11 @@ class World:
             return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)
 
         motor = [jid(f"{n}_motor") for n in names]
-        spring = [jid(f"{n}_spring") for n in names]
+        output = [jid(f"{n}_output") for n in names]
         self.motor_qpos = np.array([m.jnt_qposadr[j] for j in motor], dtype=int)
-        self.spring_qpos = np.array([m.jnt_qposadr[j] for j in spring], dtype=int)
+        self.output_qpos = np.array([m.jnt_qposadr[j] for j in output], dtype=int)
         self.motor_dof = np.array([m.jnt_dofadr[j] for j in motor], dtype=int)
-        self.spring_dof = np.array([m.jnt_dofadr[j] for j in spring], dtype=int)
+        self.output_dof = np.array([m.jnt_dofadr[j] for j in output], dtype=int)
         self.actuator_ids = np.array(
             [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{n}_motor") for n in names],
             dtype=int,
@@ -121,11 +121,10 @@ class World:
         # A chain's hinges sit at regular strides: read them through slices (views), not
         # fancy indexing, in the 1 kHz loop.
         self._motor_q = _as_slice(self.motor_qpos)
-        self._spring_q = _as_slice(self.spring_qpos)
+        self._output_q = _as_slice(self.output_qpos)
         self._motor_v = _as_slice(self.motor_dof)
-        self._spring_v = _as_slice(self.spring_dof)
+        self._output_v = _as_slice(self.output_dof)
         self.ctrl_index = _as_slice(self.actuator_ids)
-        self.spring_index = self._spring_v
         # Index arrays of 3-vectors in sensordata, for one fancy-indexed read.
         if self.has_sensors:
             self._accel_idx = self.accel_adr[:, None] + np.arange(3)
@@ -142,7 +141,7 @@ class World:
         """Motor-side (gear output) angle and velocity, output angle and velocity: four (N,)."""
         qpos, qvel = self.data.qpos, self.data.qvel
         qm, dm = qpos[self._motor_q].copy(), qvel[self._motor_v].copy()  # no views into MuJoCo
-        return qm, dm, qm + qpos[self._spring_q], dm + qvel[self._spring_v]
+        return qm, dm, qpos[self._output_q].copy(), qvel[self._output_v].copy()
 
     def imu_true(self):
         """MuJoCo's accelerometer and gyro readings: two (N, 3) arrays (module axes)."""

@@ -297,10 +297,24 @@ class DrivetrainSpec:
     )
     bus_voltage: float = sourced(48.0, "Table B.1 of the report (48 V)")
     firmware_rate: float = sourced(1000.0, "section B.3.3 of the report (each PID runs at 1 kHz)")
+    velocity_feedback: str = sourced(
+        "motor",
+        "assumption: the velocity loop closes on the spring input (motor side, gear output) "
+        "velocity, collocated with the PWM it drives in Strategy 4 (its feed-forward, "
+        "ratio/(Kv V), is the motor's speed per volt); closed on the output velocity across "
+        "the spring, HEBI's SEA gains make the simulated output springs oscillate at ~40 Hz "
+        "with joint rates of ±10 rad/s, which the real snake does not do. 'output' gives "
+        "that loop",
+    )
 
     def __post_init__(self):
         if not self.bus_voltage > 0 or not self.firmware_rate > 0:
             raise ValueError("DrivetrainSpec.bus_voltage and firmware_rate must be positive")
+        if self.velocity_feedback not in ("motor", "output"):
+            raise ValueError(
+                "DrivetrainSpec.velocity_feedback must be 'motor' or 'output', got "
+                f"{self.velocity_feedback!r}"
+            )
 
 
 STRATEGY2_GAINS = FirmwareGains(
