@@ -157,7 +157,7 @@ class SnakeEstimator:
             outliers=self._outliers,
         )
         if self.filter_name == "ekf":
-            return ExtendedKalmanFilter(**common)
+            return ExtendedKalmanFilter(**common, F=m.F)
         points = "merwe" if self.filter_name == "ukf" else "simplex"
         return UnscentedKalmanFilter(**common, points=points, mean_fn=m.mean)
 
@@ -306,10 +306,7 @@ class SnakeEstimator:
 
     def _refresh_body_frame(self):
         m = self.model
-        th = self.filter.x[m.slices["th"]]
-        R, p = chain_frames(th[None])
-        Rb, _ = body_frame(R, p, m.body_frame, m.previous_body)
-        m.previous_body = Rb[0]
+        m.previous_body = m.body_rotation(self.filter.x[m.slices["th"]], m.previous_body)
 
     # --------------------------------------------------------- estimates
     def _need(self):

@@ -27,10 +27,12 @@ Examples
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..specs import SEA_SNAKE_MODULE
 from . import quaternion as quat
 from .chain import BODY_FRAMES, body_frame, chain_frames
 
@@ -122,6 +124,12 @@ class SnakeModel:
         Time step (s) of the finite differences of the kinematics in the
         measurement model; it need not be the filter's Δt (a short step is a
         better derivative).
+    compiled : bool, optional
+        Evaluate :meth:`hx` (with ``derivatives="analytic"``) and the body frame in
+        the numba-compiled kernel of :mod:`~seasnake_edu.estimation.kernel`, which
+        gives the numpy code's results to rounding several times faster. None (the
+        default): compiled if numba is installed, else the numpy code with a
+        warning; False: the numpy code (the readable reference).
     """
 
     def __init__(
@@ -134,6 +142,7 @@ class SnakeModel:
         command_blend=0.25,
         fd_step=1e-3,
         derivatives="analytic",
+        compiled=None,
     ):
         if not isinstance(n_modules, (int, np.integer)) or n_modules < 3:
             raise ValueError(f"n_modules must be an integer >= 3, got {n_modules!r}")
@@ -148,6 +157,20 @@ class SnakeModel:
                 f"derivatives must be 'analytic' or 'finite_difference', got {derivatives!r}"
             )
         self.derivatives = derivatives
+        from . import kernel
+
+        if compiled is None:
+            if not kernel.AVAILABLE:
+                warnings.warn(
+                    "numba is not installed: the snake's measurement model runs its numpy "
+                    "code, several times slower (pip install numba)",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+            compiled = kernel.AVAILABLE
+        elif compiled and not kernel.AVAILABLE:
+            raise ValueError("compiled=True needs numba, which is not installed")
+        self.compiled = bool(compiled)
         if not fd_step > 0:
             raise ValueError(f"fd_step must be > 0 s, got {fd_step!r}")
         N = self.n_modules = int(n_modules)
@@ -240,6 +263,75 @@ class SnakeModel:
             v = np.where(ok, (1 - lam) * v + lam * np.where(ok, cmd, 0.0), v)
         out[:, s["thd"]] = v
         return out[0] if single else out
+
+    def F(self, x, dt, commanded_velocity=None):
+        """Jacobian ``∂fx/∂x`` (n, n) of the process model at one state ``x`` (analytic).
+
+        Every block is linear in the state except the quaternion's: with
+        ``u = q ⊗ r(ω Δt)``, ``r(v) = (cos(|v|/2), sin(|v|/2) v/|v|)`` and
+        ``q' = u/|u|``, ``∂q'/∂q = N(u) [r]_R`` and ``∂q'/∂ω = N(u) [q]_L ∂r/∂v Δt``
+        with ``N(u) = (I − ûûᵀ)/|u|``. A joint with a finite command has
+        ``∂θ̇'/∂θ̇ = 1 − λ`` (eq. 4.12).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> model = SnakeModel(4)
+        >>> x = model.initial_state(np.full(4, 0.2))
+        >>> x[7:10] = [0.3, -0.2, 0.5]
+        >>> h = 1e-6 * np.eye(model.dim_x)
+        >>> fd = np.array([(model.fx(x + e, 0.02) - model.fx(x - e, 0.02)) / 2e-6 for e in h]).T
+        >>> bool(np.allclose(model.F(x, 0.02), fd, atol=1e-8))
+        True
+        """
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.dim_x,):
+            raise ValueError(f"x must have shape ({self.dim_x},), got {x.shape}")
+        dt = float(dt)
+        s, N = self.slices, self.n_modules
+        J = np.eye(self.dim_x)
+        J[s["a"], s["a"]] *= np.exp(-self.damping * dt)
+        q, v = x[s["q"]], x[s["w"]] * dt
+        angle = float(np.sqrt(v @ v))
+        half = 0.5 * angle
+        # r(v) = (cos(|v|/2), k v): k and (dk/d|v|)/|v| (series where the closed form cancels).
+        if angle < 1e-6:  # quaternion.from_rotation_vector's own series
+            k, dk = 0.5 - angle**2 / 48.0, -1.0 / 24.0
+        else:
+            k = np.sin(half) / angle
+            if angle < 0.1:
+                a2 = angle * angle
+                dk = -1.0 / 24.0 + a2 / 960.0 - a2 * a2 / 107520.0 + a2**3 / 23224320.0
+            else:
+                dk = (half * np.cos(half) - np.sin(half)) / angle**3
+        r = np.concatenate([[np.cos(half)], k * v])
+        dr = np.empty((4, 3))
+        dr[0] = -0.5 * k * v  # d cos(|v|/2)/dv = −½ sin(|v|/2) v/|v|
+        dr[1:] = k * np.eye(3) + dk * np.outer(v, v)
+        rw, rx, ry, rz = r
+        pw, px, py, pz = q
+        right = np.array([[rw, -rx, -ry, -rz], [rx, rw, rz, -ry], [ry, -rz, rw, rx], [rz, ry, -rx, rw]])
+        left = np.array([[pw, -px, -py, -pz], [px, pw, -pz, py], [py, pz, pw, -px], [pz, -py, px, pw]])
+        u = right @ q  # q ⊗ r
+        nu = float(np.sqrt(u @ u))
+        if nu > 1e-300:
+            uh = u / nu
+            norm_j = (np.eye(4) - np.outer(uh, uh)) / nu
+        else:  # normalize() maps a zero quaternion to the identity: a constant
+            norm_j = np.zeros((4, 4))
+        J[s["q"], s["q"]] = norm_j @ right
+        J[s["q"], s["w"]] = norm_j @ left @ dr * dt
+        J[s["w"], s["wd"]] = dt * np.eye(3)
+        th, thd, thdd = (np.arange(N) + s[key].start for key in ("th", "thd", "thdd"))
+        J[th, thd] = dt
+        J[th, thdd] = 0.5 * dt * dt
+        gain = np.ones(N)
+        if commanded_velocity is not None:
+            ok = np.isfinite(np.asarray(commanded_velocity, dtype=float))
+            gain = np.where(ok, 1.0 - self.command_blend, 1.0)
+        J[thd, thd] = gain
+        J[thd, thdd] = gain * dt
+        return J
 
     def Q(self, x, dt):
         """Process noise for one step from state ``x`` (§4.2.6 inflation if enabled)."""
@@ -392,6 +484,10 @@ class SnakeModel:
         X = np.asarray(X, dtype=float)
         single = X.ndim == 1
         X = np.atleast_2d(X)
+        if self.compiled and self.derivatives == "analytic" and X.shape[1] == self.dim_x:
+            Z = self._hx_compiled(X)
+            if Z is not None:
+                return Z[0] if single else Z
         s = self.slices
         kin = self.kinematics_analytic if self.derivatives == "analytic" else self.kinematics
         # The kinematics depend on the joint states only: rows that share the first
@@ -417,6 +513,47 @@ class SnakeModel:
         B = X.shape[0]
         Z = np.concatenate([X[:, s["th"]], acc.reshape(B, -1), gyro.reshape(B, -1)], axis=1)
         return Z[0] if single else Z
+
+    def _hx_compiled(self, X):
+        """:meth:`hx` through the compiled kernel; None where the numpy code must do it."""
+        from . import kernel
+
+        Z = np.empty((X.shape[0], self.dim_z))
+        status = kernel.measurement_batch(
+            np.ascontiguousarray(X),
+            np.ascontiguousarray(self.previous_body, dtype=float),
+            kernel.FRAME_CODES[self.body_frame],
+            self.n_modules,
+            float(SEA_SNAKE_MODULE.input_to_joint),
+            float(SEA_SNAKE_MODULE.joint_to_output),
+            Z,
+        )
+        return Z if status == kernel.OK else None
+
+    def body_rotation(self, theta, previous=None):
+        """The body frame's rotation (3, 3) in the head frame for one joint vector.
+
+        Signs (and axes within equal spreads) are kept continuous with
+        ``previous`` (default: the model's ``previous_body``), as in :meth:`hx`.
+        """
+        theta = np.asarray(theta, dtype=float)
+        prev = np.asarray(self.previous_body if previous is None else previous, dtype=float)
+        if self.compiled and theta.shape == (self.n_modules,):
+            from . import kernel
+
+            Rb, c = np.empty((3, 3)), np.empty(3)
+            if kernel.body_frame_of(
+                theta,
+                kernel.FRAME_CODES[self.body_frame],
+                np.ascontiguousarray(prev),
+                float(SEA_SNAKE_MODULE.input_to_joint),
+                float(SEA_SNAKE_MODULE.joint_to_output),
+                Rb,
+                c,
+            ):
+                return Rb
+        R, p = chain_frames(theta[None])
+        return body_frame(R, p, self.body_frame, prev)[0][0]
 
     def R(self, x, z):
         """Measurement noise (diagonal); accelerometers inflated by their gyro's reading."""

@@ -1,0 +1,429 @@
+"""The snake's measurement model, compiled: one numba call for a whole batch of states.
+
+:meth:`SnakeModel.hx <seasnake_edu.estimation.SnakeModel.hx>` with exact derivatives
+(``derivatives="analytic"``, the default) runs, for every state of a batch, the chain's
+forward kinematics (:func:`~seasnake_edu.estimation.chain.chain_frames`), its body frame
+(:func:`~seasnake_edu.estimation.chain.body_frame`, the virtual chassis from the
+eigenvectors of a 3×3 scatter matrix), the modules' rates
+(:meth:`~seasnake_edu.estimation.SnakeModel.kinematics_analytic`) and the accelerometer and
+gyro predictions. In numpy that is a few hundred small array operations per call, whatever
+the batch size; here it is one loop over the states, the same formulas in the same order,
+so the results agree with the numpy code (the readable reference) to rounding
+(``tests/test_estimation_kernel.py`` runs both side by side).
+
+As in the numpy code, rows whose joint angles equal the first row's (the rigid-body and
+rate columns of a numerical Jacobian) reuse its chain and body frame, and rows whose joint
+states all equal it reuse its kinematics.
+
+:func:`measurement_batch` reports the rows it cannot do: a non-finite state, or a shape
+whose two largest spreads are equal (the virtual chassis' rare "flat circle", which the
+reference code hands to :func:`seasnake_edu.kinematics.virtual_chassis`); the caller then
+uses the numpy code for that batch. If numba cannot be imported, :data:`AVAILABLE` is False
+and the model uses the numpy code throughout.
+
+Examples
+--------
+>>> import numpy as np
+>>> from seasnake_edu.estimation import SnakeModel
+>>> reference = SnakeModel(16, compiled=False)
+>>> x = reference.initial_state(np.full(16, 0.3))
+>>> Z = np.empty((1, reference.dim_z))
+>>> measurement_batch(x[None], np.eye(3), FRAME_CODES["virtual_chassis"], 16, 0.0273, 0.0366, Z)
+0
+>>> bool(np.allclose(Z[0], reference.hx(x), rtol=1e-10, atol=1e-10))
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+try:  # numba is a dependency, but the numpy reference still works without it
+    from numba import njit
+
+    AVAILABLE = True
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    AVAILABLE = False
+
+    def njit(*args, **kwargs):
+        def wrap(fn):
+            return fn
+
+        return wrap
+
+
+FRAME_CODES = {"virtual_chassis": 0, "head_orientation_centre": 1, "head": 2}
+"""The kernel's integer code for each of :data:`~seasnake_edu.estimation.chain.BODY_FRAMES`."""
+
+OK, FALLBACK = 0, 1
+VC_TOL = 1e-4  # the default ``tol`` of virtual_chassis_fast
+GRAVITY_Z = -9.81  # snake_model.GRAVITY is (0, 0, GRAVITY_Z)
+
+
+@njit(cache=True)
+def _chain(theta, a, b, R, p):
+    """chain_frames for one joint vector, into R (N, 3, 3) and p (N, 3)."""
+    n = theta.shape[0]
+    x0, x1, x2 = 1.0, 0.0, 0.0
+    y0, y1, y2 = 0.0, 1.0, 0.0
+    z0, z1, z2 = 0.0, 0.0, 1.0
+    px, py, pz = 0.0, 0.0, 0.0
+    bx0, bx1, bx2 = 0.0, 0.0, 0.0  # B_{i-1}'s x axis
+    for i in range(n):
+        c, s = np.cos(theta[i]), np.sin(theta[i])
+        # B_i = I_i · Rot_y(θ_i): columns (c x − s z, y, s x + c z) of I_i = (x, y, z)
+        ux0, ux1, ux2 = c * x0 - s * z0, c * x1 - s * z1, c * x2 - s * z2
+        uz0, uz1, uz2 = s * x0 + c * z0, s * x1 + c * z1, s * x2 + c * z2
+        R[i, 0, 0], R[i, 1, 0], R[i, 2, 0] = ux0, ux1, ux2
+        R[i, 0, 1], R[i, 1, 1], R[i, 2, 1] = y0, y1, y2
+        R[i, 0, 2], R[i, 1, 2], R[i, 2, 2] = uz0, uz1, uz2
+        # Each module moves the chain by −a along I_i's x, then −b along B_i's x.
+        sx, sy, sz = -a * x0, -a * x1, -a * x2
+        if i > 0:
+            sx -= b * bx0
+            sy -= b * bx1
+            sz -= b * bx2
+        px += sx
+        py += sy
+        pz += sz
+        p[i, 0], p[i, 1], p[i, 2] = px, py, pz
+        bx0, bx1, bx2 = ux0, ux1, ux2
+        # I_{i+1} = B_i · Rot_x(π/2): columns (B_i.x, B_i.z, −B_i.y)
+        x0, x1, x2 = ux0, ux1, ux2
+        ny0, ny1, ny2 = uz0, uz1, uz2
+        z0, z1, z2 = -y0, -y1, -y2
+        y0, y1, y2 = ny0, ny1, ny2
+
+
+@njit(cache=True, inline="always")
+def _sign(v):
+    if v < 0.0:
+        return -1.0
+    return 1.0  # zero counts as positive, as chain._sign
+
+
+@njit(cache=True)
+def _virtual_chassis(p, prev, Rb, c):
+    """virtual_chassis_fast for one point set with a previous frame; False if degenerate in x-y."""
+    n = p.shape[0]
+    c[0], c[1], c[2] = 0.0, 0.0, 0.0
+    for i in range(n):
+        for k in range(3):
+            c[k] += p[i, k]
+    for k in range(3):
+        c[k] /= n
+    C = np.zeros((3, 3))
+    for i in range(n):
+        d0, d1, d2 = p[i, 0] - c[0], p[i, 1] - c[1], p[i, 2] - c[2]
+        C[0, 0] += d0 * d0
+        C[0, 1] += d0 * d1
+        C[0, 2] += d0 * d2
+        C[1, 1] += d1 * d1
+        C[1, 2] += d1 * d2
+        C[2, 2] += d2 * d2
+    C[1, 0], C[2, 0], C[2, 1] = C[0, 1], C[0, 2], C[1, 2]
+    lam, V = np.linalg.eigh(C)  # ascending
+    s0 = np.sqrt(max(lam[2], 0.0))
+    s1 = np.sqrt(max(lam[1], 0.0))
+    s2 = np.sqrt(max(lam[0], 0.0))
+    scale = max(s0, 1e-12)
+    for k in range(3):  # largest spread first
+        Rb[k, 0], Rb[k, 1] = V[k, 2], V[k, 1]
+    if s1 - s2 <= VC_TOL * scale:
+        # y and z equally spread (a straight line): y is the previous y projected off x.
+        dot = prev[0, 1] * Rb[0, 0] + prev[1, 1] * Rb[1, 0] + prev[2, 1] * Rb[2, 0]
+        y0 = prev[0, 1] - dot * Rb[0, 0]
+        y1 = prev[1, 1] - dot * Rb[1, 0]
+        y2 = prev[2, 1] - dot * Rb[2, 0]
+        norm = np.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+        if norm > 1e-9:
+            Rb[0, 1], Rb[1, 1], Rb[2, 1] = y0 / norm, y1 / norm, y2 / norm
+        else:
+            Rb[0, 1], Rb[1, 1], Rb[2, 1] = prev[0, 2], prev[1, 2], prev[2, 2]
+    for j in range(2):  # signs continuous with the previous frame
+        sg = _sign(Rb[0, j] * prev[0, j] + Rb[1, j] * prev[1, j] + Rb[2, j] * prev[2, j])
+        for k in range(3):
+            Rb[k, j] *= sg
+    Rb[0, 2] = Rb[1, 0] * Rb[2, 1] - Rb[2, 0] * Rb[1, 1]
+    Rb[1, 2] = Rb[2, 0] * Rb[0, 1] - Rb[0, 0] * Rb[2, 1]
+    Rb[2, 2] = Rb[0, 0] * Rb[1, 1] - Rb[1, 0] * Rb[0, 1]
+    return s0 - s1 > VC_TOL * scale
+
+
+@njit(cache=True)
+def _frame(R, p, kind, prev, Rb, c):
+    """body_frame for one chain; False where the numpy code must take over."""
+    if kind == 0:
+        return _virtual_chassis(p, prev, Rb, c)
+    for j in range(3):
+        for k in range(3):
+            Rb[j, k] = 1.0 if j == k else 0.0
+    n = p.shape[0]
+    c[0], c[1], c[2] = 0.0, 0.0, 0.0
+    if kind == 1:
+        for i in range(n):
+            for k in range(3):
+                c[k] += p[i, k]
+        for k in range(3):
+            c[k] /= n
+    return True
+
+
+@njit(cache=True, inline="always")
+def _cross(a0, a1, a2, b0, b1, b2):
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True)
+def _kinematics(R, p, Rb, c, thd, thdd, kind, W, pb, pbd, pbdd, wrel, w, v, acc):
+    """kinematics_analytic for one state, given its chain (R, p) and body frame (Rb, c).
+
+    Outputs W (N, 3, 3), pb, pbd, pbdd, wrel (N, 3); w, v, acc (N, 3) are scratch.
+    """
+    n = p.shape[0]
+    # Module angular velocities and velocities: running sums over the joints (O(N)).
+    sw0, sw1, sw2 = 0.0, 0.0, 0.0
+    st0, st1, st2 = 0.0, 0.0, 0.0  # Σ θ̇_j y_j × p_j
+    for i in range(n):
+        t0, t1, t2 = thd[i] * R[i, 0, 1], thd[i] * R[i, 1, 1], thd[i] * R[i, 2, 1]
+        sw0 += t0
+        sw1 += t1
+        sw2 += t2
+        w[i, 0], w[i, 1], w[i, 2] = sw0, sw1, sw2
+        q0, q1, q2 = _cross(t0, t1, t2, p[i, 0], p[i, 1], p[i, 2])
+        st0 += q0
+        st1 += q1
+        st2 += q2
+        r0, r1, r2 = _cross(sw0, sw1, sw2, p[i, 0], p[i, 1], p[i, 2])
+        v[i, 0], v[i, 1], v[i, 2] = r0 - st0, r1 - st1, r2 - st2
+    sa0, sa1, sa2 = 0.0, 0.0, 0.0  # Σ a_j
+    sp0, sp1, sp2 = 0.0, 0.0, 0.0  # Σ a_j × p_j
+    sv0, sv1, sv2 = 0.0, 0.0, 0.0  # Σ θ̇_j y_j × v_j
+    for i in range(n):
+        y0, y1, y2 = R[i, 0, 1], R[i, 1, 1], R[i, 2, 1]
+        k0, k1, k2 = _cross(w[i, 0], w[i, 1], w[i, 2], y0, y1, y2)
+        a0 = thdd[i] * y0 + thd[i] * k0  # d(θ̇_j y_j)/dt
+        a1 = thdd[i] * y1 + thd[i] * k1
+        a2 = thdd[i] * y2 + thd[i] * k2
+        sa0 += a0
+        sa1 += a1
+        sa2 += a2
+        q0, q1, q2 = _cross(a0, a1, a2, p[i, 0], p[i, 1], p[i, 2])
+        sp0 += q0
+        sp1 += q1
+        sp2 += q2
+        t0, t1, t2 = thd[i] * y0, thd[i] * y1, thd[i] * y2
+        q0, q1, q2 = _cross(t0, t1, t2, v[i, 0], v[i, 1], v[i, 2])
+        sv0 += q0
+        sv1 += q1
+        sv2 += q2
+        c0, c1, c2 = _cross(sa0, sa1, sa2, p[i, 0], p[i, 1], p[i, 2])
+        e0, e1, e2 = _cross(w[i, 0], w[i, 1], w[i, 2], v[i, 0], v[i, 1], v[i, 2])
+        acc[i, 0] = c0 - sp0 + e0 - sv0
+        acc[i, 1] = c1 - sp1 + e1 - sv1
+        acc[i, 2] = c2 - sp2 + e2 - sv2
+    # The body frame's origin moves with the modules' mean (not for the head frame).
+    cd = np.zeros(3)
+    cdd = np.zeros(3)
+    if kind != 2:
+        for i in range(n):
+            for k in range(3):
+                cd[k] += v[i, k]
+                cdd[k] += acc[i, k]
+        for k in range(3):
+            cd[k] /= n
+            cdd[k] /= n
+    # Body coordinates and the raw rates R_bᵀ(ṗ − ċ), R_bᵀ(p̈ − c̈), as rows.
+    for i in range(n):
+        X0, X1, X2 = p[i, 0] - c[0], p[i, 1] - c[1], p[i, 2] - c[2]
+        D0, D1, D2 = v[i, 0] - cd[0], v[i, 1] - cd[1], v[i, 2] - cd[2]
+        E0, E1, E2 = acc[i, 0] - cdd[0], acc[i, 1] - cdd[1], acc[i, 2] - cdd[2]
+        for k in range(3):
+            pb[i, k] = X0 * Rb[0, k] + X1 * Rb[1, k] + X2 * Rb[2, k]
+            pbd[i, k] = D0 * Rb[0, k] + D1 * Rb[1, k] + D2 * Rb[2, k]
+            pbdd[i, k] = E0 * Rb[0, k] + E1 * Rb[1, k] + E2 * Rb[2, k]
+    Om = np.zeros((3, 3))
+    Omd = np.zeros((3, 3))
+    if kind == 0:
+        # Scatter-matrix rates in body axes, A = R_bᵀĊR_b, D = R_bᵀC̈R_b; the frame's
+        # rotation rate from the eigenvector derivatives (see kinematics_analytic).
+        A = np.zeros((3, 3))
+        D = np.zeros((3, 3))
+        G = np.zeros((3, 3))
+        lam = np.zeros(3)
+        for i in range(n):
+            for k in range(3):
+                lam[k] += pb[i, k] * pb[i, k]
+                for m in range(3):
+                    A[k, m] += pbd[i, k] * pb[i, m]
+                    D[k, m] += pbdd[i, k] * pb[i, m]
+                    G[k, m] += pbd[i, k] * pbd[i, m]
+        As = np.empty((3, 3))
+        Ds = np.empty((3, 3))
+        for k in range(3):
+            for m in range(3):
+                As[k, m] = A[k, m] + A[m, k]
+                Ds[k, m] = D[k, m] + D[m, k] + 2.0 * G[k, m]
+        floor = 1e-8 * max(lam[0], 1e-12)
+        ok = np.zeros((3, 3), dtype=np.bool_)
+        safe = np.ones((3, 3))
+        for l in range(3):  # noqa: E741 - the index names of the formula
+            for k in range(3):
+                gap = lam[k] - lam[l]
+                if abs(gap) > floor:
+                    ok[l, k] = True
+                    safe[l, k] = gap
+                    Om[l, k] = As[l, k] / gap
+        # d/dt of A in the moving axes: Ȧ_body = D + ΩᵀA + AΩ.
+        for l in range(3):  # noqa: E741
+            for k in range(3):
+                if ok[l, k]:
+                    s = 0.0
+                    for m in range(3):
+                        s += Om[m, l] * As[m, k]
+                    t = 0.0
+                    for m in range(3):
+                        t += As[l, m] * Om[m, k]
+                    Ad = Ds[l, k] + s + t
+                    gap_d = As[k, k] - As[l, l]
+                    Omd[l, k] = (Ad - Om[l, k] * gap_d) / safe[l, k]
+        # p_b = R_bᵀ(p − c): ṗ_b = −Ω p_b + R_bᵀ(ṗ − ċ), and its derivative.
+        for i in range(n):
+            r0, r1, r2 = pbd[i, 0], pbd[i, 1], pbd[i, 2]
+            b0, b1, b2 = pb[i, 0], pb[i, 1], pb[i, 2]
+            d0 = r0 - (b0 * Om[0, 0] + b1 * Om[0, 1] + b2 * Om[0, 2])
+            d1 = r1 - (b0 * Om[1, 0] + b1 * Om[1, 1] + b2 * Om[1, 2])
+            d2 = r2 - (b0 * Om[2, 0] + b1 * Om[2, 1] + b2 * Om[2, 2])
+            for k in range(3):
+                pbdd[i, k] = (
+                    pbdd[i, k]
+                    - (r0 * Om[k, 0] + r1 * Om[k, 1] + r2 * Om[k, 2])
+                    - (b0 * Omd[k, 0] + b1 * Omd[k, 1] + b2 * Omd[k, 2])
+                    - (d0 * Om[k, 0] + d1 * Om[k, 1] + d2 * Om[k, 2])
+                )
+            pbd[i, 0], pbd[i, 1], pbd[i, 2] = d0, d1, d2
+    wb0, wb1, wb2 = Om[2, 1], Om[0, 2], Om[1, 0]
+    for i in range(n):
+        for j in range(3):
+            for k in range(3):
+                W[i, j, k] = Rb[0, j] * R[i, 0, k] + Rb[1, j] * R[i, 1, k] + Rb[2, j] * R[i, 2, k]
+        for k in range(3):
+            wrel[i, k] = (w[i, 0] * R[i, 0, k] + w[i, 1] * R[i, 1, k] + w[i, 2] * R[i, 2, k]) - (
+                wb0 * W[i, 0, k] + wb1 * W[i, 1, k] + wb2 * W[i, 2, k]
+            )
+
+
+@njit(cache=True)
+def _predict(x, n, W, pb, pbd, pbdd, wrel, z):
+    """Encoders, accelerometers and gyros of one state from its kinematics, into z (7N)."""
+    # Body orientation (normalised as quaternion.rotation_matrix does).
+    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+    nq = np.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    if nq > 1e-300:
+        qw, qx, qy, qz = qw / nq, qx / nq, qy / nq, qz / nq
+    else:
+        qw, qx, qy, qz = 1.0, 0.0, 0.0, 0.0
+    V = np.empty((3, 3))
+    V[0, 0] = 1 - 2 * (qy * qy + qz * qz)
+    V[0, 1] = 2 * (qx * qy - qw * qz)
+    V[0, 2] = 2 * (qx * qz + qw * qy)
+    V[1, 0] = 2 * (qx * qy + qw * qz)
+    V[1, 1] = 1 - 2 * (qx * qx + qz * qz)
+    V[1, 2] = 2 * (qy * qz - qw * qx)
+    V[2, 0] = 2 * (qx * qz - qw * qy)
+    V[2, 1] = 2 * (qy * qz + qw * qx)
+    V[2, 2] = 1 - 2 * (qx * qx + qy * qy)
+    g0, g1, g2 = x[0] - 0.0, x[1] - 0.0, x[2] - GRAVITY_Z  # a − g
+    f0 = g0 * V[0, 0] + g1 * V[1, 0] + g2 * V[2, 0]  # Vᵀ(a − g)
+    f1 = g0 * V[0, 1] + g1 * V[1, 1] + g2 * V[2, 1]
+    f2 = g0 * V[0, 2] + g1 * V[1, 2] + g2 * V[2, 2]
+    w0, w1, w2 = x[7], x[8], x[9]
+    e0, e1, e2 = x[10], x[11], x[12]
+    for i in range(n):
+        z[i] = x[13 + i]
+        b0, b1, b2 = pb[i, 0], pb[i, 1], pb[i, 2]
+        u0, u1, u2 = _cross(e0, e1, e2, b0, b1, b2)
+        k0, k1, k2 = _cross(w0, w1, w2, b0, b1, b2)
+        m0, m1, m2 = _cross(w0, w1, w2, k0, k1, k2)
+        c0, c1, c2 = _cross(w0, w1, w2, pbd[i, 0], pbd[i, 1], pbd[i, 2])
+        # Specific force in body axes (eqs. 4.15-4.17 with the body's rotating-frame terms).
+        h0 = f0 + pbdd[i, 0] + u0 + m0 + 2 * c0
+        h1 = f1 + pbdd[i, 1] + u1 + m1 + 2 * c1
+        h2 = f2 + pbdd[i, 2] + u2 + m2 + 2 * c2
+        for k in range(3):
+            z[n + 3 * i + k] = h0 * W[i, 0, k] + h1 * W[i, 1, k] + h2 * W[i, 2, k]
+            z[4 * n + 3 * i + k] = (
+                w0 * W[i, 0, k] + w1 * W[i, 1, k] + w2 * W[i, 2, k]
+            ) + wrel[i, k]  # eq. 4.19
+
+
+@njit(cache=True)
+def measurement_batch(X, prev, kind, n, a, b, Z):
+    """``SnakeModel.hx`` (analytic derivatives) for a batch X (B, 13 + 3N) into Z (B, 7N).
+
+    ``prev`` (3, 3) is the previous body frame, ``kind`` a :data:`FRAME_CODES` value,
+    ``a``, ``b`` the module's input-to-joint and joint-to-output lengths. Returns
+    :data:`OK`, or :data:`FALLBACK` (Z then undefined) when a row is not finite or its
+    virtual chassis is degenerate in x and y.
+    """
+    B = X.shape[0]
+    for r in range(B):
+        for j in range(X.shape[1]):
+            if not np.isfinite(X[r, j]):
+                return FALLBACK
+    R0, p0 = np.empty((n, 3, 3)), np.empty((n, 3))
+    Rb0, c0 = np.empty((3, 3)), np.empty(3)
+    R1, p1 = np.empty((n, 3, 3)), np.empty((n, 3))
+    Rb1, c1 = np.empty((3, 3)), np.empty(3)
+    W0, W1 = np.empty((n, 3, 3)), np.empty((n, 3, 3))
+    K0 = np.empty((4, n, 3))  # pb, pbd, pbdd, wrel of the first row
+    K1 = np.empty((4, n, 3))
+    w, v, acc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    th0 = X[0, 13 : 13 + n]
+    for r in range(B):
+        x = X[r]
+        th, thd, thdd = x[13 : 13 + n], x[13 + n : 13 + 2 * n], x[13 + 2 * n : 13 + 3 * n]
+        same_theta = r > 0
+        same_rates = r > 0
+        if r > 0:
+            for j in range(n):
+                if th[j] != th0[j]:
+                    same_theta = False
+                    same_rates = False
+                    break
+            if same_rates:
+                for j in range(13 + n, 13 + 3 * n):
+                    if x[j] != X[0, j]:
+                        same_rates = False
+                        break
+        if r == 0:
+            _chain(th, a, b, R0, p0)
+            if not _frame(R0, p0, kind, prev, Rb0, c0):
+                return FALLBACK
+            _kinematics(R0, p0, Rb0, c0, thd, thdd, kind, W0, K0[0], K0[1], K0[2], K0[3], w, v, acc)
+            Wk, Kk = W0, K0
+        elif same_rates:
+            Wk, Kk = W0, K0
+        elif same_theta:
+            _kinematics(R0, p0, Rb0, c0, thd, thdd, kind, W1, K1[0], K1[1], K1[2], K1[3], w, v, acc)
+            Wk, Kk = W1, K1
+        else:
+            _chain(th, a, b, R1, p1)
+            if not _frame(R1, p1, kind, prev, Rb1, c1):
+                return FALLBACK
+            _kinematics(R1, p1, Rb1, c1, thd, thdd, kind, W1, K1[0], K1[1], K1[2], K1[3], w, v, acc)
+            Wk, Kk = W1, K1
+        _predict(x, n, Wk, Kk[0], Kk[1], Kk[2], Kk[3], Z[r])
+    return OK
+
+
+@njit(cache=True)
+def body_frame_of(theta, kind, prev, a, b, Rb, c):
+    """The body frame (Rb (3, 3), origin c (3,)) of one joint vector; False: use numpy."""
+    n = theta.shape[0]
+    for j in range(n):
+        if not np.isfinite(theta[j]):
+            return False
+    R, p = np.empty((n, 3, 3)), np.empty((n, 3))
+    _chain(theta, a, b, R, p)
+    return _frame(R, p, kind, prev, Rb, c)
