@@ -352,9 +352,9 @@ def _predict(x, n, W, pb, pbd, pbdd, wrel, z):
         h2 = f2 + pbdd[i, 2] + u2 + m2 + 2 * c2
         for k in range(3):
             z[n + 3 * i + k] = h0 * W[i, 0, k] + h1 * W[i, 1, k] + h2 * W[i, 2, k]
-            z[4 * n + 3 * i + k] = (
-                w0 * W[i, 0, k] + w1 * W[i, 1, k] + w2 * W[i, 2, k]
-            ) + wrel[i, k]  # eq. 4.19
+            z[4 * n + 3 * i + k] = (w0 * W[i, 0, k] + w1 * W[i, 1, k] + w2 * W[i, 2, k]) + wrel[
+                i, k
+            ]  # eq. 4.19
 
 
 @njit(cache=True)

@@ -310,8 +310,13 @@ class SnakeModel:
         dr[1:] = k * np.eye(3) + dk * np.outer(v, v)
         rw, rx, ry, rz = r
         pw, px, py, pz = q
-        right = np.array([[rw, -rx, -ry, -rz], [rx, rw, rz, -ry], [ry, -rz, rw, rx], [rz, ry, -rx, rw]])
-        left = np.array([[pw, -px, -py, -pz], [px, pw, -pz, py], [py, pz, pw, -px], [pz, -py, px, pw]])
+        # q ⊗ r = [r]_R q = [q]_L r
+        right = np.array(
+            [[rw, -rx, -ry, -rz], [rx, rw, rz, -ry], [ry, -rz, rw, rx], [rz, ry, -rx, rw]]
+        )
+        left = np.array(
+            [[pw, -px, -py, -pz], [px, pw, -pz, py], [py, pz, pw, -px], [pz, -py, px, pw]]
+        )
         u = right @ q  # q ⊗ r
         nu = float(np.sqrt(u @ u))
         if nu > 1e-300:
