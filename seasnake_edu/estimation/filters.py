@@ -65,6 +65,28 @@ def _as_square(name, M, n):
     return M
 
 
+def _sub(M, rows, cols=None):
+    """``M[np.ix_(rows, cols)]`` for boolean masks (``cols`` default ``rows``).
+
+    Integer indices are several times faster than ``np.ix_`` of masks, and a mask
+    that selects everything returns ``M`` itself (callers only read the result).
+    """
+    cols = rows if cols is None else cols
+    all_rows, all_cols = rows.all(), cols.all()
+    if all_rows and all_cols:
+        return M
+    if not all_rows:
+        M = M[np.flatnonzero(rows)]
+    if not all_cols:
+        M = M[:, np.flatnonzero(cols)]
+    return M
+
+
+def _rows(M, rows):
+    """``M[rows]`` for a boolean mask; ``M`` itself when it selects every row."""
+    return M if rows.all() else M[np.flatnonzero(rows)]
+
+
 def _check_dt(dt):
     try:
         dt = float(dt)
@@ -234,8 +256,8 @@ class _KalmanBase:
             # Inverse of the kept rows' block from the full inverse (Schur complement):
             # (S_kk)⁻¹ = Sinv_kk − Sinv_kd (Sinv_dd)⁻¹ Sinv_dk: one small solve, no new factor.
             drop = ~keep
-            Skd = Sinv[np.ix_(keep, drop)]
-            Sinv = Sinv[np.ix_(keep, keep)] - Skd @ np.linalg.solve(Sinv[np.ix_(drop, drop)], Skd.T)
+            Skd = _sub(Sinv, keep, drop)
+            Sinv = _sub(Sinv, keep) - Skd @ np.linalg.solve(_sub(Sinv, drop), Skd.T)
         return keep, flags, Sinv
 
     def _gain_update(self, x, P, y, S, Pxz, Sinv, R=None, H=None):
@@ -244,7 +266,10 @@ class _KalmanBase:
         x_new = x + K @ y
         if H is not None:
             IKH = np.eye(x.size) - K @ H
-            P_new = IKH @ P @ IKH.T + K @ R @ K.T
+            r = np.diagonal(R)
+            # A diagonal R (the usual case): K R = K * r exactly (the other terms are zeros).
+            KR = K * r if np.count_nonzero(R) == np.count_nonzero(r) else K @ R
+            P_new = IKH @ P @ IKH.T + KR @ K.T
         else:
             P_new = P - K @ S @ K.T
         return x_new, P_new, K
@@ -349,15 +374,15 @@ class ExtendedKalmanFilter(_KalmanBase):
                 H, zhat = self._jacobian(None, self.x, self._hx_batch)
             if zhat.size != z.size:
                 raise ValueError(f"z has {z.size} entries but hx gives {zhat.size}")
-            Hu, Ru = H[used], Rfull[np.ix_(used, used)]
+            Hu, Ru = _rows(H, used), _sub(Rfull, used)
             y = z[used] - zhat[used]
             S = symmetrize(Hu @ self.P @ Hu.T + Ru)
             try:
                 keep, flags, Sinv = self._innovate(y, S, used, z.size)
             except (np.linalg.LinAlgError, ValueError):
                 keep, flags, Sinv = np.ones(y.size, bool), np.zeros_like(self.rejected), None
-            Hk, Rk, yk = Hu[keep], Ru[np.ix_(keep, keep)], y[keep]
-            Sk = S[np.ix_(keep, keep)]
+            Hk, Rk, yk = _rows(Hu, keep), _sub(Ru, keep), y[keep]
+            Sk = _sub(S, keep)
             self.y, self.S, self.rejected = yk, Sk, flags
             self.used = used.copy()
             self.used[np.flatnonzero(used)[~keep]] = False
@@ -471,11 +496,11 @@ class UnscentedKalmanFilter(_KalmanBase):
             Z = self._hx_batch(sigmas)
             if Z.shape[1] != z.size:
                 raise ValueError(f"z has {z.size} entries but hx gives {Z.shape[1]}")
-            Zu = Z[:, used]
+            Zu = Z if used.all() else Z[:, np.flatnonzero(used)]
             zp = self.Wm @ Zu
             dz = Zu - zp
             dx = sigmas - self.x
-            Ru = Rfull[np.ix_(used, used)]
+            Ru = _sub(Rfull, used)
             S = symmetrize((self.Wc[:, None] * dz).T @ dz + Ru)
             Pxz = (self.Wc[:, None] * dx).T @ dz
             y = z[used] - zp
@@ -483,7 +508,8 @@ class UnscentedKalmanFilter(_KalmanBase):
                 keep, flags, Sinv = self._innovate(y, S, used, z.size)
             except (np.linalg.LinAlgError, ValueError):
                 keep, flags, Sinv = np.ones(y.size, bool), np.zeros_like(self.rejected), None
-            yk, Sk, Pxzk = y[keep], S[np.ix_(keep, keep)], Pxz[:, keep]
+            yk, Sk = y[keep], _sub(S, keep)
+            Pxzk = Pxz if keep.all() else Pxz[:, np.flatnonzero(keep)]
             self.y, self.S, self.rejected = yk, Sk, flags
             self.used = used.copy()
             self.used[np.flatnonzero(used)[~keep]] = False

@@ -427,3 +427,53 @@ def body_frame_of(theta, kind, prev, a, b, Rb, c):
     R, p = np.empty((n, 3, 3)), np.empty((n, 3))
     _chain(theta, a, b, R, p)
     return _frame(R, p, kind, prev, Rb, c)
+
+
+@njit(cache=True)
+def process_batch(X, dt, decay, n, cmd, blend, out):
+    """``SnakeModel.fx`` for a batch X (B, 13 + 3N) into ``out`` (same shape).
+
+    ``decay`` is e^{−τΔt}; ``cmd`` (N,) the commanded joint velocities (NaN: none
+    for that joint), ``blend`` λ of eq. (4.12) (0 for no commands). Returns :data:`OK`,
+    or :data:`FALLBACK` (out then undefined) if a row is not finite.
+    """
+    B = X.shape[0]
+    for r in range(B):
+        for j in range(X.shape[1]):
+            if not np.isfinite(X[r, j]):
+                return FALLBACK
+    dt2 = dt**2
+    for r in range(B):
+        x, o = X[r], out[r]
+        for k in range(3):
+            o[k] = decay * x[k]
+            o[7 + k] = x[7 + k] + x[10 + k] * dt  # ω + ω̇ Δt
+            o[10 + k] = x[10 + k]
+        # q ⊗ exp(ωΔt/2) (quaternion.integrate_body_rate), then normalised.
+        v0, v1, v2 = x[7] * dt, x[8] * dt, x[9] * dt
+        angle = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        half = 0.5 * angle
+        if angle < 1e-6:
+            k = 0.5 - angle**2 / 48.0
+        else:
+            k = np.sin(half) / angle
+        rw, rx, ry, rz = np.cos(half), k * v0, k * v1, k * v2
+        pw, px, py, pz = x[3], x[4], x[5], x[6]
+        uw = pw * rw - px * rx - py * ry - pz * rz
+        ux = pw * rx + px * rw + py * rz - pz * ry
+        uy = pw * ry - px * rz + py * rw + pz * rx
+        uz = pw * rz + px * ry - py * rx + pz * rw
+        nu = np.sqrt(uw * uw + ux * ux + uy * uy + uz * uz)
+        if nu > 1e-300:
+            o[3], o[4], o[5], o[6] = uw / nu, ux / nu, uy / nu, uz / nu
+        else:
+            o[3], o[4], o[5], o[6] = 1.0, 0.0, 0.0, 0.0
+        for i in range(n):
+            th, thd, thdd = x[13 + i], x[13 + n + i], x[13 + 2 * n + i]
+            o[13 + i] = th + thd * dt + 0.5 * thdd * dt2
+            vel = thd + thdd * dt
+            if blend != 0.0 and np.isfinite(cmd[i]):
+                vel = (1 - blend) * vel + blend * cmd[i]
+            o[13 + n + i] = vel
+            o[13 + 2 * n + i] = thdd
+    return OK

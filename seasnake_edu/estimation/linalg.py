@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
 
 EIGEN_FLOOR = 1e-12
 """Smallest eigenvalue (relative to the largest, and at least this absolutely) kept by
@@ -12,6 +13,18 @@ EIGEN_FLOOR = 1e-12
 
 def symmetrize(P):
     return 0.5 * (P + P.T)
+
+
+def cholesky(P: np.ndarray) -> np.ndarray:
+    """Lower Cholesky factor of a symmetric positive definite ``P`` (LinAlgError if it is not).
+
+    LAPACK's potrf called directly: the same factor as ``np.linalg.cholesky``, without
+    its overhead (a third of the time for the filters' 61×61 covariances).
+    """
+    L, info = lapack.dpotrf(P, lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError("matrix is not positive definite")
+    return L
 
 
 def make_spd(P: np.ndarray) -> np.ndarray:
@@ -24,7 +37,7 @@ def make_spd(P: np.ndarray) -> np.ndarray:
     """
     P = symmetrize(np.asarray(P, dtype=float))
     try:
-        np.linalg.cholesky(P)
+        cholesky(P)
         return P
     except np.linalg.LinAlgError:
         pass
@@ -38,18 +51,18 @@ def make_spd_factor(P: np.ndarray):
     """:func:`make_spd` and the lower Cholesky factor of the result: ``(P, L)``."""
     P = symmetrize(np.asarray(P, dtype=float))
     try:
-        return P, np.linalg.cholesky(P)
+        return P, cholesky(P)
     except np.linalg.LinAlgError:
         P = make_spd(P)
-        return P, np.linalg.cholesky(P)
+        return P, cholesky(P)
 
 
 def spd_sqrt(P: np.ndarray) -> np.ndarray:
     """A lower-triangular ``L`` with ``L Lᵀ = P`` (P repaired by :func:`make_spd` if needed)."""
     try:
-        return np.linalg.cholesky(P)
+        return cholesky(P)
     except np.linalg.LinAlgError:
-        return np.linalg.cholesky(make_spd(P))
+        return cholesky(make_spd(P))
 
 
 def spd_inverse(S: np.ndarray) -> np.ndarray:

@@ -248,6 +248,10 @@ class SnakeModel:
         X = np.asarray(X, dtype=float)
         single = X.ndim == 1
         X = np.atleast_2d(X)
+        if self.compiled and X.shape[1] == self.dim_x:
+            out = self._fx_compiled(X, dt, commanded_velocity)
+            if out is not None:
+                return out[0] if single else out
         s = self.slices
         out = X.copy()
         out[:, s["a"]] = np.exp(-self.damping * dt) * X[:, s["a"]]
@@ -263,6 +267,25 @@ class SnakeModel:
             v = np.where(ok, (1 - lam) * v + lam * np.where(ok, cmd, 0.0), v)
         out[:, s["thd"]] = v
         return out[0] if single else out
+
+    def _fx_compiled(self, X, dt, commanded_velocity):
+        """:meth:`fx` through the compiled kernel; None where the numpy code must do it."""
+        from . import kernel
+
+        N = self.n_modules
+        if commanded_velocity is None:
+            cmd, blend = np.full(N, np.nan), 0.0
+        else:
+            cmd = np.asarray(commanded_velocity, dtype=float)
+            if cmd.shape != (N,):
+                return None  # the numpy code broadcasts (or refuses) other shapes
+            blend = self.command_blend
+        out = np.empty_like(X)
+        dt = float(dt)
+        status = kernel.process_batch(
+            np.ascontiguousarray(X), dt, np.exp(-self.damping * dt), N, cmd, blend, out
+        )
+        return out if status == kernel.OK else None
 
     def F(self, x, dt, commanded_velocity=None):
         """Jacobian ``∂fx/∂x`` (n, n) of the process model at one state ``x`` (analytic).
