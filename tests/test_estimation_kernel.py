@@ -205,3 +205,43 @@ def test_ekf_with_the_analytic_process_jacobian_agrees_with_the_numerical_one(fa
     analytic = run_filter(faulty_trial, "ekf", compiled=False)
     numerical = run_filter(faulty_trial, "ekf", compiled=False, analytic_F=False)
     np.testing.assert_allclose(analytic, numerical, rtol=0, atol=1e-5)
+
+
+# With no sensor discarded from the statistics, one outlier among 16 scores at most
+# (16 - 1)² / 16 ≈ 14: a lower threshold lets it be flagged.
+@pytest.mark.parametrize(
+    "n_discard, threshold, n_bad", [(None, 50.0, 3), (0, 10.0, 1), (3, 50.0, 3)]
+)
+def test_compiled_outlier_flags_equal_numpy(n_discard, threshold, n_bad):
+    from seasnake_edu.estimation import OutlierRejection, leave_one_out_distances
+    from seasnake_edu.estimation.outlier_kernel import woodbury_flags
+
+    rng = np.random.default_rng(19)
+    blocks = SnakeModel(N).imu_blocks()
+    groups = [np.arange(N), np.arange(N, 2 * N)]
+    fast = OutlierRejection(blocks, threshold, n_discard, groups=groups)
+    ref = OutlierRejection(blocks, threshold, n_discard, groups=groups)
+    ref.compiled = False
+    assert fast.compiled
+    n_flagged = 0
+    for trial in range(30):
+        used = rng.random(7 * N) > (0.0 if trial < 5 else 0.1)  # some sensors missing
+        m = int(used.sum())
+        A = rng.normal(size=(m, m))
+        S = A @ A.T + m * np.eye(m)
+        y = rng.multivariate_normal(np.zeros(m), S)
+        pos = np.cumsum(used) - 1
+        for b in rng.choice(len(blocks), n_bad, replace=False):  # corrupted sensors
+            rows = blocks[b][used[blocks[b]]]
+            y[pos[rows]] += 30.0 * np.sqrt(m) * rng.normal(size=rows.size)
+        Sinv = np.linalg.inv(S)
+        flags = fast(y, S, used, Sinv)
+        np.testing.assert_array_equal(flags, ref(y, S, used, Sinv), err_msg=f"case {trial}")
+        n_flagged += int(flags.sum())
+        # The distances themselves, against one inversion per sensor.
+        local = pos[np.stack(blocks)][np.all(used[np.stack(blocks)], axis=1)]
+        dist, found = np.empty(len(local)), np.empty(len(local), dtype=bool)
+        woodbury_flags(y, Sinv, local, np.zeros(len(local), np.int64), 1, 50.0, -1, found, dist)
+        naive = leave_one_out_distances(y, S, list(local), method="naive")
+        np.testing.assert_allclose(dist, naive, rtol=1e-9)
+    assert n_flagged > 0, "no sensor flagged: the comparison tested nothing"

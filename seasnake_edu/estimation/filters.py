@@ -125,6 +125,17 @@ class OutlierRejection:
         if n_discard is not None and int(n_discard) < 0:
             raise ValueError(f"n_discard must be >= 0 or None, got {n_discard!r}")
         self.threshold, self.n_discard, self.method = float(threshold), n_discard, method
+        # The compiled path (outlier_kernel) needs blocks of one size in disjoint groups.
+        self._group_of = np.full(len(self.blocks), -1, dtype=np.int64)
+        disjoint = True
+        for k, g in enumerate(self.groups):
+            disjoint &= bool(np.all(self._group_of[g] < 0))
+            self._group_of[g] = k
+        from . import outlier_kernel
+
+        self.compiled = (
+            outlier_kernel.AVAILABLE and self._stacked is not None and disjoint and len(sizes) == 1
+        )
 
     def __call__(self, y, S, used, Sinv=None):
         """Flags (one per block) for an innovation ``y`` on rows ``used`` of z."""
@@ -141,6 +152,17 @@ class OutlierRejection:
         if len(present) < 3:
             return flags
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(S))):
+            return flags
+        if self.compiled and self.method == "woodbury" and Sinv is not None:
+            from .outlier_kernel import woodbury_flags
+
+            found, dist = np.empty(len(present), dtype=bool), np.empty(len(present))
+            n = -1 if self.n_discard is None else int(self.n_discard)
+            group_of = self._group_of[present]
+            woodbury_flags(
+                y, Sinv, local, group_of, len(self.groups), self.threshold, n, found, dist
+            )
+            flags[present] = found
             return flags
         try:
             d = _distances(y, S, local, self.method, Sinv if self.method == "woodbury" else None)
