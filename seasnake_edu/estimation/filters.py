@@ -49,9 +49,8 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.linalg import lapack
 
-from .linalg import make_spd_factor, symmetrize
+from .linalg import make_spd_factor, spd_inverse, symmetrize
 from .outliers import METHODS, _distances, _flag
 from .sigma_points import MerweScaledSigmaPoints, SphericalSimplexSigmaPoints
 
@@ -261,14 +260,7 @@ class _KalmanBase:
     @staticmethod
     def _inverse(S):
         """S⁻¹ through Cholesky (LAPACK potrf, potri); a LinAlgError if S is not pos. definite."""
-        c, info = lapack.dpotrf(S, lower=1, clean=0)
-        if info != 0:
-            raise np.linalg.LinAlgError("S is not positive definite")
-        inv, info = lapack.dpotri(c, lower=1)
-        if info != 0:
-            raise np.linalg.LinAlgError("S is singular")
-        lower = np.tril(inv)
-        return lower + np.tril(lower, -1).T
+        return spd_inverse(S)
 
     def _innovate(self, y, S, used, dim_z):
         """Outlier selection and S⁻¹ for the rows kept: (keep, flags, S⁻¹ of kept rows)."""

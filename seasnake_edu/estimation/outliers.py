@@ -36,6 +36,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from .linalg import spd_inverse
+
 METHODS = ("woodbury", "naive")
 
 
@@ -95,11 +97,12 @@ def _distances(r, S, idx, method, Sinv=None):
     """
     if Sinv is None:
         try:
-            factor = sla.cho_factor(S, lower=True, check_finite=False)
+            if method == "woodbury":
+                Sinv = spd_inverse(S)
+            else:  # only the check that S is positive definite
+                sla.cho_factor(S, lower=True, check_finite=False)
         except np.linalg.LinAlgError:
             raise ValueError("S must be positive definite") from None
-        if method == "woodbury":
-            Sinv = sla.cho_solve(factor, np.eye(r.size), check_finite=False)
     if method == "naive":
         out = np.empty(len(idx))
         everything = np.arange(r.size)
