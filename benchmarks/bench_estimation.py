@@ -28,17 +28,21 @@ from seasnake_edu.datasets import synthetic_trial  # noqa: E402
 from seasnake_edu.estimation import SnakeEstimator, leave_one_out_distances  # noqa: E402
 
 
-def time_filters(steps=400, warmup=50, n_modules=16):
+def time_filters(steps=400, warmup=50, n_modules=16, compiled=True):
     """Mean wall and CPU time per update (s) for each filter on a mixed-gait trial.
 
     CPU time (``time.process_time``) is what the step costs on one core; on a
     machine shared with other jobs the wall time is longer by the share of the
-    core the process did not get.
+    core the process did not get. ``compiled=False`` times the numpy code of the
+    measurement and process models and of the outlier test (what runs without numba).
     """
     trial = synthetic_trial("mixed", duration=(steps + warmup) * 0.02, n_modules=n_modules)
     out = {}
     for kind in ("ekf", "ukf", "ssukf"):
         est = SnakeEstimator(n_modules, filter=kind)
+        est.model.compiled = compiled and est.model.compiled
+        if est._outliers is not None:
+            est._outliers.compiled = compiled and est._outliers.compiled
         for k in range(warmup):
             est.update(
                 trial.position[k],
@@ -89,17 +93,20 @@ def main(argv=None):
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
     )
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print("\nUpdate time per step, 16 modules (one BLAS thread):")
-    print(f"{'filter':<8}{'CPU ms':>9}{'CPU Hz':>9}{'wall ms':>9}{'wall Hz':>9}")
-    for kind, (wall, cpu) in time_filters(args.steps).items():
-        print(
-            f"{kind.upper():<8}{1e3 * cpu:>9.2f}{1 / cpu:>9.0f}{1e3 * wall:>9.2f}{1 / wall:>9.0f}"
-        )
+    for compiled, what in ((True, "compiled models"), (False, "numpy models, as without numba")):
+        print(f"\nUpdate time per step, 16 modules (one BLAS thread), {what}:")
+        print(f"{'filter':<8}{'CPU ms':>9}{'CPU Hz':>9}{'wall ms':>9}{'wall Hz':>9}")
+        for kind, (wall, cpu) in time_filters(args.steps, compiled=compiled).items():
+            print(
+                f"{kind.upper():<8}{1e3 * cpu:>9.2f}{1 / cpu:>9.0f}"
+                f"{1e3 * wall:>9.2f}{1 / wall:>9.0f}"
+            )
     o = time_outliers()
     print("\nLeave-one-out distances, 32 IMU sensors, 112 measurements (CPU time):")
     for method, t in o.items():
         print(f"{method:<10}{1e6 * t:>10.0f} us")
     print(f"ratio naive / woodbury: {o['naive'] / o['woodbury']:.0f}x")
+    print(f"load average at the end: {os.getloadavg()[0]:.1f}")
     if args.tables:
         from seasnake_edu.cli.estimate import print_tables
 

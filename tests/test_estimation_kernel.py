@@ -160,7 +160,7 @@ def test_process_jacobian_equals_central_differences(rate):
 def run_filter(trial, kind, compiled, analytic_F=True, steps=80):
     """Per step: state, standard deviations, flags of the rejected sensors."""
     est = SnakeEstimator(N, filter=kind)
-    est.model.compiled = compiled
+    est.model.compiled = est._outliers.compiled = compiled
     out = []
     for k in range(steps):
         est.update(
@@ -171,7 +171,7 @@ def run_filter(trial, kind, compiled, analytic_F=True, steps=80):
             trial.commanded_velocity[k],
         )
         if k == 0 and not analytic_F:
-            est.filter.F = None  # numerical process Jacobian, as before it was analytic
+            est.filter.F = None  # the filter's own numerical process Jacobian
         out.append(np.concatenate([est.x, np.sqrt(np.diag(est.P)), est.rejected.ravel()]))
     assert est.n_resets == 0
     return np.array(out)
@@ -245,3 +245,14 @@ def test_compiled_outlier_flags_equal_numpy(n_discard, threshold, n_bad):
         naive = leave_one_out_distances(y, S, list(local), method="naive")
         np.testing.assert_allclose(dist, naive, rtol=1e-9)
     assert n_flagged > 0, "no sensor flagged: the comparison tested nothing"
+
+
+def test_without_numba_the_numpy_code_runs_with_a_warning(monkeypatch):
+    monkeypatch.setattr(kernel, "AVAILABLE", False)
+    with pytest.warns(RuntimeWarning, match="numba is not installed"):
+        model = SnakeModel(N)
+    assert not model.compiled
+    with pytest.raises(ValueError, match="compiled=True needs numba"):
+        SnakeModel(N, compiled=True)
+    x = model.initial_state(np.full(N, 0.3))
+    np.testing.assert_array_equal(model.hx(x), SnakeModel(N, compiled=False).hx(x))
