@@ -10,13 +10,14 @@ reference, and ``tests/test_estimation_kernel.py`` checks the two against each o
 Examples
 --------
 >>> import numpy as np
->>> S = np.eye(30)
->>> r = np.random.default_rng(1).normal(size=30); r[6:9] += 40.0   # sensor 2 of 10
->>> local = np.arange(30).reshape(10, 3)
->>> flags, dist = np.zeros(10, dtype=bool), np.empty(10)
->>> woodbury_flags(r, S, local, np.zeros(10, dtype=np.int64), 1, 50.0, -1, flags, dist)
->>> np.flatnonzero(flags)
-array([2])
+>>> from seasnake_edu.estimation import detect_outliers
+>>> S = np.eye(96)
+>>> r = np.random.default_rng(1).normal(size=96); r[6:9] += 40.0   # sensor 2 of 32
+>>> local = np.arange(96).reshape(32, 3)
+>>> flags, dist = np.zeros(32, dtype=bool), np.empty(32)
+>>> woodbury_flags(r, S, local, np.zeros(32, dtype=np.int64), 1, 50.0, -1, flags, dist)
+>>> bool(flags[2]), bool(np.array_equal(flags, detect_outliers(r, S, list(local))))
+(True, True)
 """
 
 from __future__ import annotations

@@ -508,11 +508,21 @@ class SnakeModel:
         return {"W": W, "p": pb, "p_dot": pbd, "p_ddot": pbdd, "w_rel": w_rel, "body": Rb}
 
     def hx(self, X):
-        """Predicted measurements for a batch ``X`` (B, n) -> (B, 7N) (or (n,) -> (7N,))."""
+        """Predicted measurements for a batch ``X`` (B, n) -> (B, 7N) (or (n,) -> (7N,)).
+
+        With ``compiled`` (and exact derivatives) the batch goes through
+        :func:`~seasnake_edu.estimation.kernel.measurement_batch`, the same formulas
+        in one compiled loop; rows it cannot do send the batch to the numpy code below.
+        """
         X = np.asarray(X, dtype=float)
         single = X.ndim == 1
         X = np.atleast_2d(X)
-        if self.compiled and self.derivatives == "analytic" and X.shape[1] == self.dim_x:
+        if (
+            self.compiled
+            and self.derivatives == "analytic"
+            and X.shape[1] == self.dim_x
+            and np.shape(self.previous_body) == (3, 3)
+        ):
             Z = self._hx_compiled(X)
             if Z is not None:
                 return Z[0] if single else Z
@@ -563,6 +573,14 @@ class SnakeModel:
 
         Signs (and axes within equal spreads) are kept continuous with
         ``previous`` (default: the model's ``previous_body``), as in :meth:`hx`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> model = SnakeModel(16)
+        >>> Rb = model.body_rotation(np.zeros(16))  # straight: the head's axes
+        >>> bool(np.allclose(Rb, np.eye(3)))
+        True
         """
         theta = np.asarray(theta, dtype=float)
         prev = np.asarray(self.previous_body if previous is None else previous, dtype=float)
