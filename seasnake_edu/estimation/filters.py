@@ -106,6 +106,14 @@ class OutlierRejection:
         accelerometer and each gyro); rows in no block are never rejected.
     threshold, n_discard, method, groups
         As for :func:`~seasnake_edu.estimation.detect_outliers`.
+
+    Attributes
+    ----------
+    compiled : bool
+        With the Woodbury method and the filter's S⁻¹ at hand, compute the flags in
+        one numba call (:mod:`~seasnake_edu.estimation.outlier_kernel`), the same
+        arithmetic as the numpy functions of :mod:`~seasnake_edu.estimation.outliers`.
+        True when numba is installed and the blocks are of one size in disjoint groups.
     """
 
     def __init__(self, blocks, threshold=50.0, n_discard=None, method="woodbury", groups=None):
@@ -132,9 +140,7 @@ class OutlierRejection:
             self._group_of[g] = k
         from . import outlier_kernel
 
-        self.compiled = (
-            outlier_kernel.AVAILABLE and self._stacked is not None and disjoint and len(sizes) == 1
-        )
+        self.compiled = outlier_kernel.AVAILABLE and self._stacked is not None and disjoint
 
     def __call__(self, y, S, used, Sinv=None):
         """Flags (one per block) for an innovation ``y`` on rows ``used`` of z."""

@@ -125,9 +125,10 @@ class SnakeModel:
         measurement model; it need not be the filter's Δt (a short step is a
         better derivative).
     compiled : bool, optional
-        Evaluate :meth:`hx` (with ``derivatives="analytic"``) and the body frame in
-        the numba-compiled kernel of :mod:`~seasnake_edu.estimation.kernel`, which
-        gives the numpy code's results to rounding several times faster. None (the
+        Evaluate :meth:`hx` (with ``derivatives="analytic"``), :meth:`fx` and
+        :meth:`body_rotation` in the numba-compiled kernels of
+        :mod:`~seasnake_edu.estimation.kernel`, which give the numpy code's results
+        to rounding several times faster. None (the
         default): compiled if numba is installed, else the numpy code with a
         warning; False: the numpy code (the readable reference).
     """
@@ -162,8 +163,8 @@ class SnakeModel:
         if compiled is None:
             if not kernel.AVAILABLE:
                 warnings.warn(
-                    "numba is not installed: the snake's measurement model runs its numpy "
-                    "code, several times slower (pip install numba)",
+                    "numba is not installed: the snake's measurement and process models run "
+                    "their numpy code, several times slower (pip install numba)",
                     RuntimeWarning,
                     stacklevel=2,
                 )
