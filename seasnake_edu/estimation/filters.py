@@ -49,9 +49,8 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.linalg import lapack
 
-from .linalg import make_spd_factor, symmetrize
+from .linalg import make_spd_factor, spd_inverse, symmetrize
 from .outliers import METHODS, _distances, _flag
 from .sigma_points import MerweScaledSigmaPoints, SphericalSimplexSigmaPoints
 
@@ -63,6 +62,28 @@ def _as_square(name, M, n):
     if not np.all(np.isfinite(M)):
         raise ValueError(f"{name} must be finite")
     return M
+
+
+def _sub(M, rows, cols=None):
+    """``M[np.ix_(rows, cols)]`` for boolean masks (``cols`` default ``rows``).
+
+    Integer indices are several times faster than ``np.ix_`` of masks, and a mask
+    that selects everything returns ``M`` itself (callers only read the result).
+    """
+    cols = rows if cols is None else cols
+    all_rows, all_cols = rows.all(), cols.all()
+    if all_rows and all_cols:
+        return M
+    if not all_rows:
+        M = M[np.flatnonzero(rows)]
+    if not all_cols:
+        M = M[:, np.flatnonzero(cols)]
+    return M
+
+
+def _rows(M, rows):
+    """``M[rows]`` for a boolean mask; ``M`` itself when it selects every row."""
+    return M if rows.all() else M[np.flatnonzero(rows)]
 
 
 def _check_dt(dt):
@@ -85,6 +106,14 @@ class OutlierRejection:
         accelerometer and each gyro); rows in no block are never rejected.
     threshold, n_discard, method, groups
         As for :func:`~seasnake_edu.estimation.detect_outliers`.
+
+    Attributes
+    ----------
+    compiled : bool
+        With the Woodbury method and the filter's S⁻¹ at hand, compute the flags in
+        one numba call (:mod:`~seasnake_edu.estimation.outlier_kernel`), the same
+        arithmetic as the numpy functions of :mod:`~seasnake_edu.estimation.outliers`.
+        True when numba is installed and the blocks are of one size in disjoint groups.
     """
 
     def __init__(self, blocks, threshold=50.0, n_discard=None, method="woodbury", groups=None):
@@ -103,6 +132,15 @@ class OutlierRejection:
         if n_discard is not None and int(n_discard) < 0:
             raise ValueError(f"n_discard must be >= 0 or None, got {n_discard!r}")
         self.threshold, self.n_discard, self.method = float(threshold), n_discard, method
+        # The compiled path (outlier_kernel) needs blocks of one size in disjoint groups.
+        self._group_of = np.full(len(self.blocks), -1, dtype=np.int64)
+        disjoint = True
+        for k, g in enumerate(self.groups):
+            disjoint &= bool(np.all(self._group_of[g] < 0))
+            self._group_of[g] = k
+        from . import outlier_kernel
+
+        self.compiled = outlier_kernel.AVAILABLE and self._stacked is not None and disjoint
 
     def __call__(self, y, S, used, Sinv=None):
         """Flags (one per block) for an innovation ``y`` on rows ``used`` of z."""
@@ -119,6 +157,17 @@ class OutlierRejection:
         if len(present) < 3:
             return flags
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(S))):
+            return flags
+        if self.compiled and self.method == "woodbury" and Sinv is not None:
+            from .outlier_kernel import woodbury_flags
+
+            found, dist = np.empty(len(present), dtype=bool), np.empty(len(present))
+            n = -1 if self.n_discard is None else int(self.n_discard)
+            group_of = self._group_of[present]
+            woodbury_flags(
+                y, Sinv, local, group_of, len(self.groups), self.threshold, n, found, dist
+            )
+            flags[present] = found
             return flags
         try:
             d = _distances(y, S, local, self.method, Sinv if self.method == "woodbury" else None)
@@ -217,14 +266,7 @@ class _KalmanBase:
     @staticmethod
     def _inverse(S):
         """S⁻¹ through Cholesky (LAPACK potrf, potri); a LinAlgError if S is not pos. definite."""
-        c, info = lapack.dpotrf(S, lower=1, clean=0)
-        if info != 0:
-            raise np.linalg.LinAlgError("S is not positive definite")
-        inv, info = lapack.dpotri(c, lower=1)
-        if info != 0:
-            raise np.linalg.LinAlgError("S is singular")
-        lower = np.tril(inv)
-        return lower + np.tril(lower, -1).T
+        return spd_inverse(S)
 
     def _innovate(self, y, S, used, dim_z):
         """Outlier selection and S⁻¹ for the rows kept: (keep, flags, S⁻¹ of kept rows)."""
@@ -234,8 +276,8 @@ class _KalmanBase:
             # Inverse of the kept rows' block from the full inverse (Schur complement):
             # (S_kk)⁻¹ = Sinv_kk − Sinv_kd (Sinv_dd)⁻¹ Sinv_dk: one small solve, no new factor.
             drop = ~keep
-            Skd = Sinv[np.ix_(keep, drop)]
-            Sinv = Sinv[np.ix_(keep, keep)] - Skd @ np.linalg.solve(Sinv[np.ix_(drop, drop)], Skd.T)
+            Skd = _sub(Sinv, keep, drop)
+            Sinv = _sub(Sinv, keep) - Skd @ np.linalg.solve(_sub(Sinv, drop), Skd.T)
         return keep, flags, Sinv
 
     def _gain_update(self, x, P, y, S, Pxz, Sinv, R=None, H=None):
@@ -244,7 +286,10 @@ class _KalmanBase:
         x_new = x + K @ y
         if H is not None:
             IKH = np.eye(x.size) - K @ H
-            P_new = IKH @ P @ IKH.T + K @ R @ K.T
+            r = np.diagonal(R)
+            # A diagonal R (the usual case): K R = K * r exactly (the other terms are zeros).
+            KR = K * r if np.count_nonzero(R) == np.count_nonzero(r) else K @ R
+            P_new = IKH @ P @ IKH.T + KR @ K.T
         else:
             P_new = P - K @ S @ K.T
         return x_new, P_new, K
@@ -349,15 +394,15 @@ class ExtendedKalmanFilter(_KalmanBase):
                 H, zhat = self._jacobian(None, self.x, self._hx_batch)
             if zhat.size != z.size:
                 raise ValueError(f"z has {z.size} entries but hx gives {zhat.size}")
-            Hu, Ru = H[used], Rfull[np.ix_(used, used)]
+            Hu, Ru = _rows(H, used), _sub(Rfull, used)
             y = z[used] - zhat[used]
             S = symmetrize(Hu @ self.P @ Hu.T + Ru)
             try:
                 keep, flags, Sinv = self._innovate(y, S, used, z.size)
             except (np.linalg.LinAlgError, ValueError):
                 keep, flags, Sinv = np.ones(y.size, bool), np.zeros_like(self.rejected), None
-            Hk, Rk, yk = Hu[keep], Ru[np.ix_(keep, keep)], y[keep]
-            Sk = S[np.ix_(keep, keep)]
+            Hk, Rk, yk = _rows(Hu, keep), _sub(Ru, keep), y[keep]
+            Sk = _sub(S, keep)
             self.y, self.S, self.rejected = yk, Sk, flags
             self.used = used.copy()
             self.used[np.flatnonzero(used)[~keep]] = False
@@ -471,11 +516,11 @@ class UnscentedKalmanFilter(_KalmanBase):
             Z = self._hx_batch(sigmas)
             if Z.shape[1] != z.size:
                 raise ValueError(f"z has {z.size} entries but hx gives {Z.shape[1]}")
-            Zu = Z[:, used]
+            Zu = Z if used.all() else Z[:, np.flatnonzero(used)]
             zp = self.Wm @ Zu
             dz = Zu - zp
             dx = sigmas - self.x
-            Ru = Rfull[np.ix_(used, used)]
+            Ru = _sub(Rfull, used)
             S = symmetrize((self.Wc[:, None] * dz).T @ dz + Ru)
             Pxz = (self.Wc[:, None] * dx).T @ dz
             y = z[used] - zp
@@ -483,7 +528,8 @@ class UnscentedKalmanFilter(_KalmanBase):
                 keep, flags, Sinv = self._innovate(y, S, used, z.size)
             except (np.linalg.LinAlgError, ValueError):
                 keep, flags, Sinv = np.ones(y.size, bool), np.zeros_like(self.rejected), None
-            yk, Sk, Pxzk = y[keep], S[np.ix_(keep, keep)], Pxz[:, keep]
+            yk, Sk = y[keep], _sub(S, keep)
+            Pxzk = Pxz if keep.all() else Pxz[:, np.flatnonzero(keep)]
             self.y, self.S, self.rejected = yk, Sk, flags
             self.used = used.copy()
             self.used[np.flatnonzero(used)[~keep]] = False
