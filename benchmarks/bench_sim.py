@@ -54,6 +54,17 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
             return ok
 
         coupling.step = recording_step
+        kernel_call = coupling._fn  # the robot's loop calls the compiled step directly too
+
+        def recording_call(dt, mode, *args):
+            t = time.perf_counter()
+            status = kernel_call(dt, mode, *args)
+            bank_time[0] += time.perf_counter() - t
+            if status <= 1:  # a step was made (a status > 1 is handled and the call repeated)
+                forces.append(np.concatenate([qfrc[motor], qfrc[output]]))
+            return status
+
+        coupling._fn = recording_call
 
         def timed(fn):
             def wrapper(*args):
@@ -74,20 +85,20 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
     angles = [gait.angles(t, n_modules) * min(t, 1.0) for t in times]
     velocities = [gait.velocities(t, n_modules) * min(t, 1.0) for t in times]
     fbk = None
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k in range(steps):
         cmd.position = angles[k]
         cmd.velocity = velocities[k]
         group.send_command(cmd)
         fbk = group.get_next_feedback(reuse_fbk=fbk)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim_time = robot.time
     ticks = int(round(sim_time / robot.world.dt))
     contacts = robot.data.ncon
     xml = (robot.world.xml, coupling.motor_dofs, coupling.output_dofs)
     robot.close()
     per_tick = (bank_time[0] / ticks, packet_time[0] / ticks)
-    return wall, sim_time, ticks, np.array(forces), xml, qpos0, qvel0, contacts, per_tick
+    return (wall, cpu), sim_time, ticks, np.array(forces), xml, qpos0, qvel0, contacts, per_tick
 
 
 def physics_alone(xml, qpos0, qvel0, torques):
@@ -99,12 +110,13 @@ def physics_alone(xml, qpos0, qvel0, torques):
     data = mujoco.MjData(model)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
     data.qpos[:], data.qvel[:] = qpos0, qvel0
-    t0 = time.perf_counter()
-    for tau in torques:  # the motor torques and the spring hysteresis, as the coupling applied
+    t0, c0 = time.perf_counter(), time.process_time()
+    for tau in torques:  # the generalised forces the coupling applied (motor side, output)
         data.qfrc_applied[motor_dofs] = tau[:n]
         data.qfrc_applied[output_dofs] = tau[n:]
         mujoco.mj_step(model, data)
-    return time.perf_counter() - t0, len(torques) * model.opt.timestep
+    elapsed = (time.perf_counter() - t0, time.process_time() - c0)
+    return elapsed, len(torques) * model.opt.timestep
 
 
 def main():
@@ -115,26 +127,32 @@ def main():
     args = parser.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     print("| modules | full robot (× real time) | physics alone (× real time) | ratio | "
+          "the same from CPU time: full / physics / ratio | "
           "per 1 ms tick: total / physics / firmware / commands+feedback / rest (µs) | "
           "contacts at end |")  # fmt: skip
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|")
     for n in args.modules:
         full_run(n, 0.05)  # warm-up: loads (or compiles) the actuator kernel
-        best = None
+        full, phys, breakdown = [], [], None
         for _ in range(args.repeats):
-            wall, sim_t, ticks, *_ = full_run(n, args.seconds)  # the clean, timed run
+            (wall, cpu), sim_t, ticks, *_ = full_run(n, args.seconds)  # the clean, timed run
             # the same seeded run again, instrumented, gives the breakdown and the forces
             _, _, _, forces, xml, q0, v0, ncon, (bank, packets) = full_run(
                 n, args.seconds, instrument=True
             )
-            p_wall, p_sim = physics_alone(xml, q0, v0, forces)
-            row = (sim_t / wall, p_sim / p_wall, wall / ticks, p_wall / len(forces),
-                   bank, packets, ncon)  # fmt: skip
-            best = row if best is None or row[0] > best[0] else best
-        full, phys, total, step, bank, packets, ncon = best
+            (p_wall, p_cpu), p_sim = physics_alone(xml, q0, v0, forces)
+            full.append((sim_t / wall, sim_t / cpu))
+            phys.append((p_sim / p_wall, p_sim / p_cpu))
+            row = (wall / ticks, p_wall / len(forces), bank, packets, ncon)
+            if breakdown is None or wall / ticks < breakdown[0]:
+                breakdown = row
+        # best of the repeats for each, as the least disturbed by other jobs on the machine
+        (fw, fc), (pw, pc) = np.max(full, axis=0), np.max(phys, axis=0)
+        total, step, bank, packets, ncon = breakdown
         rest = total - step - bank - packets
         us = " / ".join(f"{x * 1e6:.0f}" for x in (total, step, bank, packets, rest))
-        print(f"| {n} | {full:.1f} | {phys:.1f} | {full / phys:.2f} | {us} | {ncon} |", flush=True)
+        print(f"| {n} | {fw:.1f} | {pw:.1f} | {fw / pw:.2f} | {fc:.1f} / {pc:.1f} / {fc / pc:.2f} "
+              f"| {us} | {ncon} |", flush=True)  # fmt: skip
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

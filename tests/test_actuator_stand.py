@@ -201,8 +201,8 @@ def test_the_same_seed_repeats_exactly_whatever_the_feedback_rate():
 
 
 def test_sign_conventions_agree_with_mujoco():
-    """HEBI's deflection (motor side - output) times k is the force MuJoCo's spring hinge
-    exerts; effort is positive when the module pushes its load the positive way."""
+    """HEBI's deflection (motor side - output) times k is the torque MuJoCo's spring tendon
+    exerts on the output; effort is positive when the module pushes its load the positive way."""
     import mujoco
 
     stand = TestStand("locked", noise=False)

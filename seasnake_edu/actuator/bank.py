@@ -1,12 +1,12 @@
 """``ActuatorBank``: the electronics, sensors and firmware of N SEA modules, vectorised.
 
 The physics engine integrates the mechanics: per module a motor-side hinge (the gear
-output, with the reflected rotor inertia, geartrain friction and damping from
-:func:`mujoco_joint_params`) and in series the deflection hinge (the rubber spring's
-stiffness ``k``). Each step the engine gives the bank the hinges' angles and velocities; the
+output, with the reflected rotor inertia and geartrain damping from
+:func:`mujoco_joint_params`), the output hinge, and between them the rubber spring
+(stiffness ``k``). Each step the engine gives the bank the hinges' angles and velocities; the
 bank senses them, runs the firmware (PID cascade at 1 kHz), drives the motor from the 48 V
 bus and returns the torque for the motor-side hinge; it also gives the rubber's hysteresis
-torque (a standard linear solid) that the engine adds on the deflection hinge.
+torque (a standard linear solid) that the engine adds along the spring.
 
 Motor electrics (the winding inductance is neglected: its time constant is far below 1 ms)::
 
@@ -234,6 +234,7 @@ class ActuatorBank:
         self._enc_noise = d.encoder.noise
         self._vel_noise = 0.01  # assumption: rad/s std of the firmware's velocity estimate
         self._velocity_from_motor = d.velocity_feedback == "motor"
+        self._settings_key_memo = None
         self._cur_noise = d.encoder.current_noise
         self._tick_tol = self.tick * (1 + 1e-9)
         self._tick_due = self.tick * (1 - 1e-9)
@@ -566,7 +567,12 @@ class ActuatorBank:
         assigned, values = cmd._assigned, cmd._values
         if assigned["reset"] and values["reset"].any():
             return None
-        return tuple((name, id(values[name])) for name in _SETTINGS_FIELDS if assigned[name])
+        memo = self._settings_key_memo  # (command, its settings serial, key), the last one
+        if memo is not None and memo[0] is cmd and memo[1] == cmd._settings_serial:
+            return memo[2]
+        key = tuple((name, id(values[name])) for name in _SETTINGS_FIELDS if assigned[name])
+        self._settings_key_memo = (cmd, cmd._settings_serial, key)
+        return key
 
     def _apply_targets(self, cmd):
         """The part of :meth:`apply_command` that a command of targets only needs."""

@@ -169,6 +169,7 @@ class GroupCommand:
 
     def __init__(self, number_of_modules: int):
         self._n = module_count(number_of_modules)
+        self._settings_serial = 0  # changes whenever a field other than a target may change
         self._values = {}
         self._set = {}
         self._assigned = {}
@@ -183,6 +184,7 @@ class GroupCommand:
 
     def clear(self):
         """Unset every field (targets become NaN: nothing is commanded)."""
+        self._settings_serial += 1
         for name, dtype in COMMAND_FIELDS.items():
             self._values[name] = np.full(self._n, _unset_value(dtype), dtype=dtype)
             self._set[name] = np.zeros(self._n, dtype=bool)
@@ -208,6 +210,8 @@ class GroupCommand:
 
     def _assign(self, name, value):
         dtype = COMMAND_FIELDS[name]
+        if name not in _PLAIN_TARGETS:
+            self._settings_serial += 1
         if value is None:
             self._values[name] = np.full(self._n, _unset_value(dtype), dtype=dtype)
             self._set[name] = np.zeros(self._n, dtype=bool)
@@ -314,6 +318,7 @@ class GroupCommand:
         """Copy every field of another GroupCommand of the same size."""
         if not isinstance(other, GroupCommand) or other.size != self._n:
             raise ValueError("copy_from needs a seasnake_edu GroupCommand of the same size")
+        self._settings_serial += 1
         for name in COMMAND_FIELDS:
             self._values[name] = other._values[name].copy()
             self._set[name] = other._set[name].copy()

@@ -265,7 +265,8 @@ class Group:
 def _has_targets(cmd) -> bool:
     """Whether a command carries any target (a settings-only command does not)."""
     if isinstance(cmd, GroupCommand):
-        return any(cmd.is_assigned(name) for name in TARGET_FIELDS)
+        assigned = cmd._assigned
+        return any(assigned[name] for name in TARGET_FIELDS)
     from .hebi_fields import hebi_field_mask
 
     masks = [hebi_field_mask(cmd, name) for name in ("position", "velocity", "effort")]

@@ -57,12 +57,16 @@ class ImuModel:
         if not self.noise:
             return accel_true.copy(), gyro_true.copy()
         s = self.spec
+        # one block of standard normals, the same stream as three draws of rng.normal: the
+        # bias walk (when time has passed), then the accelerometer's noise, then the gyro's
+        z = self.rng.standard_normal((3 if dt > 0 else 2, self.n, 3))
         if dt > 0:
-            self.gyro_bias += self.rng.normal(
-                0.0, s.gyro_bias_random_walk * np.sqrt(dt), (self.n, 3)
-            )
-        acc = accel_true + self.accel_bias + self.rng.normal(0.0, s.accel_noise_std, (self.n, 3))
-        gyro = gyro_true + self.gyro_bias + self.rng.normal(0.0, s.gyro_noise_std, (self.n, 3))
+            z[0] *= s.gyro_bias_random_walk * np.sqrt(dt)
+            self.gyro_bias += z[0]
+        acc = accel_true + self.accel_bias
+        acc += s.accel_noise_std * z[-2]
+        gyro = gyro_true + self.gyro_bias
+        gyro += s.gyro_noise_std * z[-1]
         # np.clip's result, without its Python wrapper (NaN passes through both the same)
         np.minimum(np.maximum(acc, -s.accel_range, out=acc), s.accel_range, out=acc)
         np.minimum(np.maximum(gyro, -s.gyro_range, out=gyro), s.gyro_range, out=gyro)
