@@ -334,3 +334,25 @@ def test_reset_module_now(robot, group):
         robot.reset_module("SA77")
     with pytest.raises(ValueError, match="duration"):
         robot.reset_module(0, duration=0.0)
+
+
+def test_the_true_deflection_has_the_sign_of_the_feedbacks():
+    """Ground truth and feedback agree on HEBI's deflection (motor side - output), to the
+    encoders' resolution, while the modules push against gravity and each other."""
+    from seasnake_edu.specs.actuator import SEA_SNAKE_DRIVETRAIN
+
+    r = hebi.start(n_modules=6, noise=False)
+    try:
+        group = hebi.Lookup().get_group_from_family("*")
+        cmd = hebi.GroupCommand(6)
+        cmd.effort = [0.8, -0.8, 0.8, -0.8, 0.8, -0.8]
+        for _ in range(40):
+            group.send_command(cmd)
+            fbk = group.get_next_feedback()
+        truth = r.truth()
+        resolution = SEA_SNAKE_DRIVETRAIN.encoder.resolution
+        assert np.abs(truth.deflections).max() > 20 * resolution, "the springs must be wound"
+        np.testing.assert_allclose(fbk.deflection, truth.deflections, atol=2.5 * resolution)
+        np.testing.assert_allclose(truth.motor_angles - truth.joint_angles, truth.deflections)
+    finally:
+        r.close()

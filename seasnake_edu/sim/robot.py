@@ -54,9 +54,10 @@ class Truth:
     time : float
         Simulated time of the sample (s).
     joint_angles, joint_velocities : (N,)
-        True output angles θ (motor-side angle + spring deflection) and rates.
+        True output angles θ and rates.
     motor_angles, deflections : (N,)
-        True motor-side (gear output) angles and spring deflections.
+        True motor-side (gear output) angles, and spring deflections with the sign of
+        the feedback's ``deflection`` (HEBI's: motor side - output).
     head_pose : (4, 4)
         Pose of the head's "motion capture" marker in the world: the head frame
         (origin on the face where module 1 attaches, +x out of the nose, +z
@@ -363,7 +364,7 @@ class SimulatedRobot:
     def _snapshot(self, qm, dm, q, dq):
         """Positions and velocities of the sample instant (kinematics are current after step1)."""
         d = self.world.data
-        self._pending = (float(d.time), q.copy(), dq.copy(), qm.copy(), q - qm)
+        self._pending = (float(d.time), q.copy(), dq.copy(), qm.copy(), qm - q)
 
     def _finish_snapshot(self):
         """After the acceleration stage: the IMU readings and the rest of the ground truth."""
@@ -394,7 +395,7 @@ class SimulatedRobot:
         mujoco.mj_forward(self.world.model, self.world.data)
         self.world.sensors_enabled(False)
         qm, dm, q, dq = self.world.motor_state()
-        self._pending = (float(self.data.time), q.copy(), dq.copy(), qm.copy(), q - qm)
+        self._pending = (float(self.data.time), q.copy(), dq.copy(), qm.copy(), qm - q)
         self._finish_snapshot()
 
     def _make_truth(self) -> Truth:
