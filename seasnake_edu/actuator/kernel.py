@@ -32,19 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-try:  # numba is a dependency, but the numpy reference still works without it
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):
-        def wrap(fn):
-            return fn
-
-        return wrap
-
+from .._numba import AVAILABLE, njit  # noqa: F401  (AVAILABLE: read by the users of the kernel)
 
 # rows of B
 (B_OUT_ANGLE, B_OUT_VEL, B_MOTOR_ANGLE, B_MOTOR_VEL, B_POSITION, B_VELOCITY, B_DEFLECTION,

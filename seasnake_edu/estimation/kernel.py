@@ -38,19 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-try:  # numba is a dependency, but the numpy reference still works without it
-    from numba import njit
-
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    AVAILABLE = False
-
-    def njit(*args, **kwargs):
-        def wrap(fn):
-            return fn
-
-        return wrap
-
+from .._numba import AVAILABLE, njit  # noqa: F401  (AVAILABLE: read by the users of the kernel)
 
 FRAME_CODES = {"virtual_chassis": 0, "head_orientation_centre": 1, "head": 2}
 """The kernel's integer code for each of :data:`~seasnake_edu.estimation.chain.BODY_FRAMES`."""
