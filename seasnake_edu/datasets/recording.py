@@ -116,7 +116,9 @@ class _Schedule:
         return angles, vel
 
 
-def record_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, faults="typical"):
+def record_trial(
+    name, seed=0, duration=60.0, dt=0.02, n_modules=16, faults="typical", truth_log=None
+):
     """Drive the simulated snake through a trial and record feedback, commands and truth.
 
     Parameters
@@ -130,6 +132,11 @@ def record_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, faults="typ
     faults : str or None
         The simulator's faults (``"typical"``: about 5 % lost packets, as the
         report's robot).
+    truth_log : list, optional
+        If given, the simulator's whole ground truth of every sample
+        (:class:`seasnake_edu.sim.robot.Truth`: every module's body frame, the true
+        joint rates, the noise-free IMU readings...) is appended to it, for fitting
+        the estimator's noise to the simulator (not cached).
     """
     import seasnake_edu.sim as hebi
 
@@ -162,6 +169,8 @@ def record_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, faults="typ
             stamp = np.asarray(fbk.hardware_receive_time, dtype=float)
             t = (float(np.nanmax(stamp)) - t_start) if np.any(np.isfinite(stamp)) else t + dt
             truth = robot.truth()
+            if truth_log is not None:
+                truth_log.append(truth)
             time[k] = t
             rec["position"][k] = fbk.position
             acc[k] = fbk.accelerometer

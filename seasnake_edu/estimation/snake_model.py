@@ -659,14 +659,25 @@ class SnakeModel:
 
 
 SIMULATOR_NOISE = NoiseSettings(
-    accelerometer_std=5.0,
-    accelerometer_gyro_gain=30.0,
-    gyro_std=0.5,
+    encoder_std=0.0004,
+    accelerometer_std=1.2,
+    accelerometer_gyro_gain=6.9,
+    gyro_std=0.58,
     joint_accel=3000.0,
     joint_velocity=1.0,
 )
-"""Noise settings for trials from the MuJoCo simulator, whose series-elastic joints ring
-well above the gait frequency (joint rates up to 7 rad/s against 2 rad/s commanded,
-accelerometers at several g): accelerometers and gyros trusted less, joint rates
-allowed to change faster. Tuned by hand on one simulator trial (sidewinding, seed 0,
-10 s) and used unchanged on the others."""
+"""Noise settings for trials from the MuJoCo simulator (50 Hz feedback).
+
+Measurement noise fitted to the simulator's ground truth
+(:func:`~seasnake_edu.estimation.tuning.fit_noise`, ``benchmarks/tune_simulator_noise.py``)
+on two 20 s tuning trials that are not among the held-out ones (``mixed`` seed 10,
+``mixed_fast`` seed 11): the readings minus the measurement model at the true states as
+the 50 Hz samples resolve them (rates by central differences of the true joint angles and
+body orientations). The accelerometers' residual is 4.8 m/s² rms, most of it broadband
+vibration the samples cannot resolve, growing with the module's rate: variance
+``1.2² + 6.9·|gyro|`` by least squares; gyros 0.58 rad/s rms; encoders 0.4 mrad rms.
+Process noise is not the fitted one: the true states' process residuals at 50 Hz are
+aliased vibration too (joint accelerations 3·10⁴ (rad/s²)²/s), and a filter given them
+forgets too fast to reject corrupted sensors; the joint-rate densities are hand-set
+(3000 (rad/s²)²/s on θ̈, 1 (rad/s)²/s on θ̇, the rest as :class:`NoiseSettings`),
+checked on the same tuning trials."""

@@ -1,0 +1,203 @@
+"""Noise settings fitted to ground truth: the models evaluated at the true states.
+
+A Kalman filter's noise is the part of each measurement, and of each state's
+change, that its models do not explain. With a simulator (or motion capture
+of every module) the true state is known, so that part can be measured:
+
+- measurement noise: the readings minus the measurement model at the true
+  state, ``z_k − h(x_k)``, per sensor kind (encoders, accelerometers, gyros);
+  the accelerometers' variance is fitted as ``σ² + g·|gyro|``, the state-based
+  form of §4.2.6, by non-negative least squares on the squared residuals;
+- process noise: the true next state minus the process model's prediction,
+  ``x_{k+1} − f(x_k)``, as a density (variance per second) per state block.
+
+The true state is built from :class:`seasnake_edu.sim.robot.Truth` samples:
+joint angles and rates as simulated; joint accelerations, the body frame's
+angular acceleration and its origin's world acceleration by central
+differences of the samples; the body frame from the true joint angles and the
+head's pose; the body frame's angular velocity as the least-squares fit of the
+noise-free gyros (each gyro reads the body rate plus its chain's own rate,
+eq. 4.19, so the 16 of them agree on the one body rate the model allows).
+
+Examples
+--------
+>>> from seasnake_edu.datasets.recording import record_trial
+>>> log = []
+>>> trial = record_trial("sidewinding", seed=10, duration=2.0, truth_log=log)
+>>> noise = fit_noise([(trial, log)])
+>>> bool(noise.gyro_std > 0 and noise.accelerometer_std > 0)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.optimize import nnls
+
+from . import quaternion as quat
+from .chain import body_frame, chain_frames
+from .snake_model import NoiseSettings, SnakeModel
+
+
+def true_states(truths, dt, body_frame_kind="virtual_chassis", resolved=True):
+    """Filter states ``(T, 13 + 3N)`` and body-frame rotations ``(T, 3, 3)`` from the truth.
+
+    Parameters
+    ----------
+    truths : list of Truth
+        One per feedback sample (``record_trial(..., truth_log=...)``).
+    dt : float
+        Sample period, s (the derivatives are central differences over it).
+    body_frame_kind : str
+        The estimator's body frame.
+    resolved : bool
+        True: the state as the samples resolve it, every rate a central
+        difference over the sample period (joint rates from the true joint
+        angles, the body rate from the true body orientations), so what moves
+        faster than the feedback rate can follow counts as noise; False: the
+        instantaneous joint rates as simulated and the body rate fitted to the
+        noise-free gyros (the model's own error at the exact state).
+    """
+    if len(truths) < 3:
+        raise ValueError(f"need at least 3 truth samples, got {len(truths)}")
+    th = np.array([t.joint_angles for t in truths])
+    thd = np.array([t.joint_velocities for t in truths])
+    head = np.array([t.head_pose for t in truths])
+    gyro = np.array([t.gyro for t in truths])
+    T, N = th.shape
+    model = SnakeModel(N, body_frame_kind, compiled=False)
+    R, p = chain_frames(th)
+    Rb, c = np.empty((T, 3, 3)), np.empty((T, 3))
+    previous = None
+    for k in range(T):
+        rb, cc = body_frame(R[k : k + 1], p[k : k + 1], body_frame_kind, previous)
+        Rb[k], c[k] = rb[0], cc[0]
+        previous = Rb[k]
+    V = head[:, :3, :3] @ Rb  # body frame in the world
+    origin = head[:, :3, 3] + np.einsum("tij,tj->ti", head[:, :3, :3], c)
+    # ω in body axes: gyro_i = W_iᵀ ω + w_rel,i (eq. 4.19) solved for ω over all modules.
+    if resolved:
+        from scipy.spatial.transform import Rotation
+
+        thd = np.gradient(th, dt, axis=0)
+        w = np.zeros((T, 3))
+        step = Rotation.from_matrix(np.swapaxes(V[:-2], 1, 2) @ V[2:]).as_rotvec()
+        w[1:-1] = step / (2 * dt)
+        w[0], w[-1] = w[1], w[-2]
+    else:
+        kin = model.kinematics_analytic(th, thd, np.zeros_like(th), previous=Rb)
+        w = np.einsum("tnij,tnj->ti", kin["W"], gyro - kin["w_rel"]) / N
+    s = model.slices
+    X = np.zeros((T, model.dim_x))
+    X[:, s["a"]] = np.gradient(np.gradient(origin, dt, axis=0), dt, axis=0)
+    X[:, s["q"]] = quat.from_rotation_matrix(V)
+    X[:, s["w"]] = w
+    X[:, s["wd"]] = np.gradient(w, dt, axis=0)
+    X[:, s["th"]] = th
+    X[:, s["thd"]] = thd
+    X[:, s["thdd"]] = np.gradient(thd, dt, axis=0)
+    return X, Rb
+
+
+def measurement_residuals(trial, truths, body_frame_kind="virtual_chassis", resolved=True):
+    """Readings minus the measurement model at the true states.
+
+    Returns a dict of ``encoder`` (T, N), ``accelerometer`` and ``gyro``
+    (T, N, 3) residuals (NaN where a reading is missing), and ``gyro_norm``
+    (T, N), each module's gyro reading's magnitude (for the state-based noise).
+    """
+    X, Rb = true_states(truths, trial.dt, body_frame_kind, resolved)
+    T, N = trial.position.shape
+    if X.shape[0] != T:
+        raise ValueError(f"trial has {T} samples but {X.shape[0]} truth samples were given")
+    model = SnakeModel(N, body_frame_kind)
+    Z = np.empty((T, model.dim_z))
+    for k in range(T):  # each state with its own body frame's sign convention
+        model.previous_body = Rb[k]
+        Z[k] = model.hx(X[k])
+    zs = model.z_slices
+    gyro = np.nan_to_num(trial.gyro)
+    return {
+        "encoder": trial.position - Z[:, zs["enc"]],
+        "accelerometer": trial.accelerometer - Z[:, zs["acc"]].reshape(T, N, 3),
+        "gyro": trial.gyro - Z[:, zs["gyro"]].reshape(T, N, 3),
+        "gyro_norm": np.linalg.norm(gyro, axis=-1),
+    }
+
+
+def process_residuals(trial, truths, body_frame_kind="virtual_chassis", command_blend=0.25):
+    """``x_{k+1} − f(x_k)`` over the trial (T − 1, n), with the commanded velocities blended."""
+    X, _ = true_states(truths, trial.dt, body_frame_kind)
+    model = SnakeModel(trial.n_modules, body_frame_kind, command_blend=command_blend)
+    pred = np.array(
+        [model.fx(X[k], trial.dt, trial.commanded_velocity[k]) for k in range(len(X) - 1)]
+    )
+    E = X[1:] - pred
+    s = model.slices["q"]
+    # Orientation: the quaternion error's vector part (small angles), on 4 rows as the state.
+    E[:, s] = quat.multiply(quat.conjugate(pred[:, s]), X[1:, s])
+    E[:, s.start] = 0.0
+    return E
+
+
+def fit_noise(recordings, base=None, body_frame_kind="virtual_chassis", command_blend=0.25, edge=2):
+    """Noise settings fitted to recorded trials with their ground truth.
+
+    Parameters
+    ----------
+    recordings : list of (Trial, list of Truth)
+        From :func:`seasnake_edu.datasets.recording.record_trial` with ``truth_log``.
+    base : NoiseSettings, optional
+        Where the state-based process gains (which the truth does not fix) come from.
+    edge : int
+        Samples left out at each end (the central differences are one-sided there).
+
+    Returns
+    -------
+    NoiseSettings
+        Measurement standard deviations from the residuals' root mean squares
+        (accelerometers: ``σ² + g·|gyro|`` by non-negative least squares),
+        process densities from the process residuals' mean squares divided by Δt.
+    """
+    base = NoiseSettings() if base is None else base
+    enc, acc, acc_g, gyr, proc = [], [], [], [], []
+    dt = None
+    for trial, truths in recordings:
+        dt = trial.dt
+        r = measurement_residuals(trial, truths, body_frame_kind)
+        keep = slice(edge, trial.n_steps - edge)
+        enc.append(r["encoder"][keep].ravel())
+        a = r["accelerometer"][keep]
+        ok = np.all(np.isfinite(a), axis=-1) & np.all(np.isfinite(trial.gyro[keep]), axis=-1)
+        acc.append(np.mean(a[ok] ** 2, axis=-1))
+        acc_g.append(r["gyro_norm"][keep][ok])
+        gyr.append(r["gyro"][keep].ravel())
+        proc.append(process_residuals(trial, truths, body_frame_kind, command_blend)[keep])
+    if dt is None:
+        raise ValueError("need at least one recording")
+    enc, gyr = np.concatenate(enc), np.concatenate(gyr)
+    e2, g = np.concatenate(acc), np.concatenate(acc_g)
+    (var0, gain), _ = nnls(np.column_stack([np.ones_like(g), g]), e2)
+    E = np.concatenate(proc)
+    model = SnakeModel(recordings[0][0].n_modules, body_frame_kind, compiled=False)
+    s = model.slices
+
+    def density(key):
+        return float(np.mean(E[:, s[key]] ** 2) / dt)
+
+    return replace(
+        base,
+        accel_world=density("a"),
+        orientation=max(density("q") * 4 / 3, 1e-9),  # 3 of the 4 rows carry the error
+        body_rate=density("w"),
+        body_accel=density("wd"),
+        joint_angle=max(density("th"), 1e-9),
+        joint_velocity=density("thd"),
+        joint_accel=density("thdd"),
+        encoder_std=float(np.sqrt(np.nanmean(enc**2))),
+        accelerometer_std=float(np.sqrt(var0)),
+        accelerometer_gyro_gain=float(gain),
+        gyro_std=float(np.sqrt(np.nanmean(gyr**2))),
+    )
