@@ -663,6 +663,7 @@ SIMULATOR_NOISE = NoiseSettings(
     accelerometer_std=1.2,
     accelerometer_gyro_gain=6.9,
     gyro_std=0.58,
+    joint_angle=3.4e-3,
     joint_accel=3000.0,
     joint_velocity=1.0,
 )
@@ -676,8 +677,10 @@ the 50 Hz samples resolve them (rates by central differences of the true joint a
 body orientations). The accelerometers' residual is 4.8 m/s² rms, most of it broadband
 vibration the samples cannot resolve, growing with the module's rate: variance
 ``1.2² + 6.9·|gyro|`` by least squares; gyros 0.58 rad/s rms; encoders 0.4 mrad rms.
-Process noise is not the fitted one: the true states' process residuals at 50 Hz are
-aliased vibration too (joint accelerations 3·10⁴ (rad/s²)²/s), and a filter given them
-forgets too fast to reject corrupted sensors; the joint-rate densities are hand-set
-(3000 (rad/s²)²/s on θ̈, 1 (rad/s)²/s on θ̇, the rest as :class:`NoiseSettings`),
-checked on the same tuning trials."""
+Process noise is fitted only on the joint angles (the true angles' departure from the
+third-order prediction, 3.4·10⁻³ rad²/s, which lets a silent module's angle follow its
+neighbours' IMUs). The other fitted densities are aliased vibration too (joint
+accelerations 3·10⁴ (rad/s²)²/s) and a filter given them all forgets too fast to reject
+corrupted sensors, so the joint rates keep hand-set densities (3000 (rad/s²)²/s on θ̈,
+1 (rad/s)²/s on θ̇) and the body states those of :class:`NoiseSettings`; the choice was
+made on the same tuning trials."""
