@@ -356,3 +356,28 @@ def test_the_true_deflection_has_the_sign_of_the_feedbacks():
         np.testing.assert_allclose(truth.motor_angles - truth.joint_angles, truth.deflections)
     finally:
         r.close()
+
+
+def test_the_head_twist_is_of_the_same_instant_as_the_gyros():
+    """Module 1's noise-free gyro is the head's angular velocity plus its own joint's rate
+    about its axis: the ground truth's twist, joint rates and IMUs are one instant's."""
+    from seasnake_edu import gaits
+
+    r = hebi.start(n_modules=6, noise=False)
+    try:
+        group = hebi.Lookup().get_group_from_family("*")
+        gait, cmd = gaits.get("sidewinding"), hebi.GroupCommand(6)
+        axis = next(link.axis for link in r.assembly.links if link.name == "SA01")
+        worst = 0.0
+        for k in range(150):
+            cmd.position = gait.angles(k / 100, 6) * min(k / 100, 1.0)
+            group.send_command(cmd)
+            group.get_next_feedback()
+            if k > 50:
+                truth = r.truth()
+                R = truth.body_frames[0, :3, :3]
+                expected = truth.head_angular_velocity + R @ axis * truth.joint_velocities[0]
+                worst = max(worst, float(np.abs(R @ truth.gyro[0] - expected).max()))
+        assert worst < 1e-6, f"head twist and gyro differ by up to {worst:.2e} rad/s"
+    finally:
+        r.close()

@@ -362,27 +362,28 @@ class SimulatedRobot:
         self._sample()
 
     def _snapshot(self, qm, dm, q, dq):
-        """Positions and velocities of the sample instant (kinematics are current after step1)."""
-        d = self.world.data
-        self._pending = (float(d.time), q.copy(), dq.copy(), qm.copy(), qm - q)
+        """Positions and velocities of the sample instant (kinematics are current after step1;
+        step2 integrates the velocities, so the root's twist is copied now too)."""
+        d, free = self.world.data, self.world.free_dof
+        twist = None if free is None else d.qvel[free : free + 6].copy()
+        self._pending = (float(d.time), q.copy(), dq.copy(), qm.copy(), qm - q, twist)
 
     def _finish_snapshot(self):
         """After the acceleration stage: the IMU readings and the rest of the ground truth."""
-        t, q, dq, qm, defl = self._pending
+        t, q, dq, qm, defl, twist = self._pending
         d, w = self.world.data, self.world
         self._accel_true, self._gyro_true = w.imu_true()
         self._quat_sample = d.xquat[w.body_ids]  # fancy indexing: already a copy
         self._sample_time = t
         # The Truth itself is built when asked for (most samples never are); what it is made
         # of is copied now, as it stands at the sample.
-        free = w.free_dof
         self._truth_data = (
             (t, q, dq, qm, defl),
             d.xmat[w.body_ids],
             d.xpos[w.body_ids],
             d.site_xmat[w.marker_site].copy(),
             d.site_xpos[w.marker_site].copy(),
-            None if free is None else d.qvel[free : free + 6].copy(),
+            twist,
             d.xmat[w.root_body].copy(),
             d.subtree_com[w.root_body].copy(),
         )
@@ -394,8 +395,7 @@ class SimulatedRobot:
         self.world.sensors_enabled(True)
         mujoco.mj_forward(self.world.model, self.world.data)
         self.world.sensors_enabled(False)
-        qm, dm, q, dq = self.world.motor_state()
-        self._pending = (float(self.data.time), q.copy(), dq.copy(), qm.copy(), qm - q)
+        self._snapshot(*self.world.motor_state())
         self._finish_snapshot()
 
     def _make_truth(self) -> Truth:
