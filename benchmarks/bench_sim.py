@@ -54,17 +54,6 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
             return ok
 
         coupling.step = recording_step
-        kernel_call = coupling._fn  # the robot's loop calls the compiled step directly too
-
-        def recording_call(dt, mode, *args):
-            t = time.perf_counter()
-            status = kernel_call(dt, mode, *args)
-            bank_time[0] += time.perf_counter() - t
-            if status <= 1:  # a step was made (a status > 1 is handled and the call repeated)
-                forces.append(np.concatenate([qfrc[motor], qfrc[output]]))
-            return status
-
-        coupling._fn = recording_call
 
         def timed(fn):
             def wrapper(*args):

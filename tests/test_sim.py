@@ -353,7 +353,9 @@ def test_the_true_deflection_has_the_sign_of_the_feedbacks():
         resolution = SEA_SNAKE_DRIVETRAIN.encoder.resolution
         assert np.abs(truth.deflections).max() > 20 * resolution, "the springs must be wound"
         np.testing.assert_allclose(fbk.deflection, truth.deflections, atol=2.5 * resolution)
-        np.testing.assert_allclose(truth.motor_angles - truth.joint_angles, truth.deflections)
+        # MuJoCo's spring tendons, whose lengths are of the sample instant (the position stage)
+        springs = [r.model.tendon(f"{name}_spring").id for name in r.names]
+        np.testing.assert_allclose(r.data.ten_length[springs], truth.deflections, atol=1e-12)
     finally:
         r.close()
 

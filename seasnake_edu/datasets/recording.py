@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .synthetic import _smooth_weights
-from .trial import Trial
+from .trial import Trial, gait_trial_names, parse_gait_trial_name
 
 FORMAT_VERSION = 2
 """Bumped when the recording changes, so stale cached trials are not reused (a change of the
@@ -36,30 +36,15 @@ _GAITS = (
     "turn_in_place_reversed",
 )
 _SPEEDS = {"slow": 0.6, "": 1.0, "fast": 1.3}
-_MIXED = (
-    "slithering",
-    "sidewinding",
-    "sidewinding_reversed",
-    "turn_in_place",
-    "turn_in_place_reversed",
-)
 
 
 def mocap_trial_names():
     """Names :func:`mocap_trial` knows: each gait at three speeds, and the mixed trials."""
-    names = [g if not s else f"{g}_{s}" for g in _GAITS for s in _SPEEDS]
-    return names + ["mixed", "mixed_fast"]
+    return gait_trial_names(_GAITS, _SPEEDS)
 
 
 def _parse(name):
-    if name in ("mixed", "mixed_fast"):
-        return list(_MIXED), (_SPEEDS["fast"] if name.endswith("fast") else 1.0)
-    for s, factor in _SPEEDS.items():
-        if s and name.endswith("_" + s) and name[: -len(s) - 1] in _GAITS:
-            return [name[: -len(s) - 1]], factor
-    if name in _GAITS:
-        return [name], 1.0
-    raise ValueError(f"unknown trial {name!r}; known: {', '.join(mocap_trial_names())}")
+    return parse_gait_trial_name(name, _GAITS, _SPEEDS, mixed=_GAITS)
 
 
 def simulator_fingerprint() -> str:

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..estimation import quaternion as quat
 from ..estimation.chain import chain_frames, virtual_chassis_fast
-from .trial import Trial
+from .trial import Trial, gait_trial_names, parse_gait_trial_name
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -82,24 +82,16 @@ GAITS = {
 SPEEDS = {"slow": 0.6, "": 1.0, "fast": 1.4}
 
 
+_MIXED = ("slither", "sidewind_right", "sidewind_left", "turn_cw", "turn_ccw")
+
+
 def trial_names():
     """Names :func:`synthetic_trial` accepts: each gait at each speed, and ``"mixed"``."""
-    names = []
-    for g in GAITS:
-        for s in SPEEDS:
-            names.append(g if not s else f"{g}_{s}")
-    return names + ["mixed", "mixed_fast"]
+    return gait_trial_names(GAITS, SPEEDS)
 
 
 def _parse(name):
-    if name in ("mixed", "mixed_fast"):
-        return None, (1.4 if name.endswith("fast") else 1.0)
-    for s, factor in SPEEDS.items():
-        if s and name.endswith("_" + s) and name[: -len(s) - 1] in GAITS:
-            return [name[: -len(s) - 1]], factor
-    if name in GAITS:
-        return [name], 1.0
-    raise ValueError(f"unknown trial {name!r}; known: {', '.join(trial_names())}")
+    return parse_gait_trial_name(name, GAITS, SPEEDS, _MIXED)
 
 
 def _smooth_weights(t, names, segment):
@@ -249,8 +241,6 @@ def synthetic_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, noise=No
     Trial
     """
     gaits, speed = _parse(name)
-    if gaits is None:
-        gaits = ["slither", "sidewind_right", "sidewind_left", "turn_cw", "turn_ccw"]
     if not duration > 0 or not dt > 0 or dt > duration:
         raise ValueError(f"need 0 < dt <= duration, got dt={dt!r}, duration={duration!r}")
     noise = SensorNoise() if noise is None else noise
@@ -328,8 +318,6 @@ def ideal_imu(name, t, seed=0, n_modules=16, duration=60.0):
     ``origin_accel`` (world), ``body_in_head`` (T, 3, 3).
     """
     gaits, speed = _parse(name)
-    if gaits is None:
-        gaits = ["slither", "sidewind_right", "sidewind_left", "turn_cw", "turn_ccw"]
     sc = _Scenario(gaits, speed, int(n_modules), duration, seed)
     t = np.asarray(t, dtype=float)
     h = 1e-4

@@ -159,3 +159,26 @@ class Trial:
         names = {f.name for f in fields(cls)}
         kw = {k: v for k, v in meta.items() if k in names}
         return cls(**kw, **arrays)
+
+
+def gait_trial_names(gaits, speeds) -> list[str]:
+    """Trial names made of gaits and speeds: ``gait`` or ``gait_speed`` for each gait and each
+    key of ``speeds`` (``""`` is the plain gait), then ``"mixed"`` and ``"mixed_fast"``."""
+    return [g if not s else f"{g}_{s}" for g in gaits for s in speeds] + ["mixed", "mixed_fast"]
+
+
+def parse_gait_trial_name(name, gaits, speeds, mixed) -> tuple[list[str], float]:
+    """The gaits and the speed factor of a name of :func:`gait_trial_names`.
+
+    ``"mixed"`` runs the gaits ``mixed`` in turn at speed 1, ``"mixed_fast"`` at
+    ``speeds["fast"]``. An unknown name raises ValueError listing the known ones.
+    """
+    if name in ("mixed", "mixed_fast"):
+        return list(mixed), (speeds["fast"] if name == "mixed_fast" else 1.0)
+    for s, factor in speeds.items():
+        if s and name.endswith("_" + s) and name[: -len(s) - 1] in gaits:
+            return [name[: -len(s) - 1]], factor
+    if name in gaits:
+        return [name], 1.0
+    known = ", ".join(gait_trial_names(gaits, speeds))
+    raise ValueError(f"unknown trial {name!r}; known: {known}")

@@ -363,8 +363,8 @@ def to_mjcf(
             damping=_fmt([m["damping"]]),
             range=_fmt(m["range"]),
         )
-        # MuJoCo needs a moving body to have mass; this one's is negligible next to the
-        # armature (1e-9 of 0.018 kg·m² for the SEA module).
+        # MuJoCo needs a moving body to have mass; this one's inertia is negligible next to
+        # the armature (1e-11 against 0.018 kg·m² for the SEA module).
         ET.SubElement(rotor, "inertial", pos="0 0 0", mass="1e-6", diaginertia="1e-11 1e-11 1e-11")
         tendon = ET.SubElement(
             spring_tendons,

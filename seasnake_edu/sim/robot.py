@@ -285,26 +285,15 @@ class SimulatedRobot:
         m, d, w = self.world.model, self.world.data, self.world
         step = self.coupling.step  # the firmware reads this instant's state, sets the forces
         mj_step = mujoco.mj_step
-        # the compiled firmware's own call, as coupling.step makes it, without the extra frame
-        fn = getattr(self.coupling, "_fn", None) if self.coupling._compiled else None
-        if fn is not None:
-            args, finish = self.coupling._args, self.coupling._finish
         saved = (d.time, d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy())
         unstable = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         # The firmware reads only qpos/qvel, which MuJoCo's position and velocity stages leave
         # alone, so between samples it can run before a whole mj_step (the same arithmetic as
         # mj_step1, firmware, mj_step2, in one call).
-        if fn is not None:
-            for _ in range(ticks - 1):
-                status = fn(dt, 0, *args)  # 0: done; 1: a torque not finite; >1: see finish
-                if status and not (status > 1 and finish(status, dt, fn, args)):
-                    self._bad_torque()
-                mj_step(m, d)
-        else:
-            for _ in range(ticks - 1):
-                if not step(dt):
-                    self._bad_torque()
-                mj_step(m, d)
+        for _ in range(ticks - 1):
+            if not step(dt):
+                self._bad_torque()
+            mj_step(m, d)
         # the sample instant: kinematics and MuJoCo's sensors of this tick
         w.sensors_enabled(True)
         mujoco.mj_step1(m, d)
@@ -366,7 +355,8 @@ class SimulatedRobot:
         step2 integrates the velocities, so the root's twist is copied now too)."""
         d, free = self.world.data, self.world.free_dof
         twist = None if free is None else d.qvel[free : free + 6].copy()
-        self._pending = (float(d.time), q.copy(), dq.copy(), qm.copy(), qm - q, twist)
+        # (World.motor_state's arrays are copies already)
+        self._pending = (float(d.time), q, dq, qm, qm - q, twist)
 
     def _finish_snapshot(self):
         """After the acceleration stage: the IMU readings and the rest of the ground truth."""
