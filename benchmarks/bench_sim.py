@@ -4,12 +4,17 @@ For 8, 16 and 32 modules: the full robot (contacts with the ground, the
 actuator model's firmware at 1 kHz, IMUs at each feedback, faults off) runs
 sidewinding through the hebi-py API in lock-step at 100 Hz feedback (the gait's
 joint angles and velocities are evaluated before the timed loop). The
-full robot is timed in a clean run; the same seeded run is then repeated with
+full robot is timed in a clean run. The "simulator core" run is the same run without
+the API's objects: the command goes straight to the robot (``apply_command``), time
+advances 10 ms (``advance``) and the IMU model reads the sample (``feedback_sample``), no
+``GroupFeedback`` is filled. The seeded run is then repeated with
 timers around the firmware and the packets, recording the forces applied at
 every tick, which are replayed open-loop on a fresh copy of the same MuJoCo
-model with ``mj_step`` alone (sensors off), so "physics alone" sees the same
-contacts and motions. The breakdown columns come from the timed repeat, "rest"
-is the clean run's total less the others.
+model (its gear friction taken out of MuJoCo, as the coupling does) with ``mj_step``
+alone (sensors off): "physics alone" repeats the run's motion exactly (the script
+prints how far the replay ends from the run, 0 when it is the same physics). The
+breakdown columns come from the timed repeat, "rest" is the clean run's total less the
+others.
 
 Run: ``python benchmarks/bench_sim.py [--seconds 5] [--repeats 3] [--modules 8 16 32]``
 """
@@ -27,9 +32,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
 
-def full_run(n_modules: int, seconds: float, instrument: bool = False):
+def full_run(n_modules: int, seconds: float, instrument: bool = False, api: bool = True):
     """One sidewinding run; with ``instrument`` the firmware and the packets are timed and the
-    forces the coupling applies at every tick are recorded (for the physics-alone replay)."""
+    forces the coupling applies at every tick are recorded (for the physics-alone replay);
+    without ``api`` the robot is driven directly (the simulator core)."""
     import seasnake_edu.sim as hebi
     from seasnake_edu import gaits
 
@@ -78,16 +84,25 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False):
     for k in range(steps):
         cmd.position = angles[k]
         cmd.velocity = velocities[k]
-        group.send_command(cmd)
-        fbk = group.get_next_feedback(reuse_fbk=fbk)
+        if api:
+            group.send_command(cmd)
+            fbk = group.get_next_feedback(reuse_fbk=fbk)
+        else:
+            robot.apply_command(cmd)
+            robot.advance(0.01)
+            robot.feedback_sample()
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim_time = robot.time
     ticks = int(round(sim_time / robot.world.dt))
     contacts = robot.data.ncon
+    qpos_end = robot.data.qpos.copy()
     xml = (robot.world.xml, coupling.motor_dofs, coupling.output_dofs)
     robot.close()
     per_tick = (bank_time[0] / ticks, packet_time[0] / ticks)
-    return (wall, cpu), sim_time, ticks, np.array(forces), xml, qpos0, qvel0, contacts, per_tick
+    return (
+        (wall, cpu), sim_time, ticks, np.array(forces), xml, qpos0, qvel0, contacts, per_tick,
+        qpos_end,
+    )  # fmt: skip
 
 
 def physics_alone(xml, qpos0, qvel0, torques):
@@ -96,6 +111,7 @@ def physics_alone(xml, qpos0, qvel0, torques):
     xml, motor_dofs, output_dofs = xml
     n = len(motor_dofs)
     model = mujoco.MjModel.from_xml_string(xml)
+    model.dof_frictionloss[motor_dofs] = 0.0  # the coupling applies the gear friction itself
     data = mujoco.MjData(model)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
     data.qpos[:], data.qvel[:] = qpos0, qvel0
@@ -105,7 +121,7 @@ def physics_alone(xml, qpos0, qvel0, torques):
         data.qfrc_applied[output_dofs] = tau[n:]
         mujoco.mj_step(model, data)
     elapsed = (time.perf_counter() - t0, time.process_time() - c0)
-    return elapsed, len(torques) * model.opt.timestep
+    return elapsed, len(torques) * model.opt.timestep, data.qpos.copy()
 
 
 def main():
@@ -116,20 +132,28 @@ def main():
     args = parser.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     print("| modules | full robot (× real time) | physics alone (× real time) | ratio | "
+          "simulator core (× real time) / its ratio | "
           "the same from CPU time: full / physics / ratio | "
           "per 1 ms tick: total / physics / firmware / commands+feedback / rest (µs) | "
           "contacts at end |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for n in args.modules:
         full_run(n, 0.05)  # warm-up: loads (or compiles) the actuator kernel
-        full, phys, breakdown = [], [], None
+        full, phys, core, breakdown, replay_error = [], [], [], None, 0.0
         for _ in range(args.repeats):
             (wall, cpu), sim_t, ticks, *_ = full_run(n, args.seconds)  # the clean, timed run
+            (c_wall, _), c_sim, *_, q_core = full_run(n, args.seconds, api=False)
+            core.append(c_sim / c_wall)
             # the same seeded run again, instrumented, gives the breakdown and the forces
-            _, _, _, forces, xml, q0, v0, ncon, (bank, packets) = full_run(
+            _, _, _, forces, xml, q0, v0, ncon, (bank, packets), q_end = full_run(
                 n, args.seconds, instrument=True
             )
-            (p_wall, p_cpu), p_sim = physics_alone(xml, q0, v0, forces)
+            (p_wall, p_cpu), p_sim, q_replay = physics_alone(xml, q0, v0, forces)
+            replay_error = max(
+                replay_error,
+                float(np.abs(q_replay - q_end).max()),
+                float(np.abs(q_core - q_end).max()),
+            )
             full.append((sim_t / wall, sim_t / cpu))
             phys.append((p_sim / p_wall, p_sim / p_cpu))
             row = (wall / ticks, p_wall / len(forces), bank, packets, ncon)
@@ -140,8 +164,11 @@ def main():
         total, step, bank, packets, ncon = breakdown
         rest = total - step - bank - packets
         us = " / ".join(f"{x * 1e6:.0f}" for x in (total, step, bank, packets, rest))
-        print(f"| {n} | {fw:.1f} | {pw:.1f} | {fw / pw:.2f} | {fc:.1f} / {pc:.1f} / {fc / pc:.2f} "
-              f"| {us} | {ncon} |", flush=True)  # fmt: skip
+        cw = max(core)
+        print(f"| {n} | {fw:.1f} | {pw:.1f} | {fw / pw:.2f} | {cw:.1f} / {cw / pw:.2f} "
+              f"| {fc:.1f} / {pc:.1f} / {fc / pc:.2f} | {us} | {ncon} |", flush=True)  # fmt: skip
+        print(f"<!-- {n} modules: the replay and the core run end {replay_error:.1e} rad/m "
+              "from the full run -->")  # fmt: skip
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 

@@ -334,6 +334,37 @@ def test_the_coupling_applies_coulomb_friction_with_stiction(torque, v0, expecte
     assert velocities[-1] == pytest.approx(float(expected(t[-1])), abs=1e-9)
 
 
+class _TorqueThenNaN(_ConstantTorque):
+    """A stand-in bank whose torque turns NaN from its ``bad``-th step on."""
+
+    def __init__(self, torque, bad):
+        super().__init__(torque)
+        self.bad, self.steps = bad, 0
+
+    def step(self, dt, qm, vm, qo, vo):
+        self.steps += 1
+        return np.full(1, np.nan if self.steps >= self.bad else self.torque)
+
+
+def test_the_coupling_goes_limp_after_a_non_finite_torque():
+    """run(): steps as apply() + mj_step until a torque is NaN, then coasts with no force."""
+    import mujoco
+
+    from seasnake_edu.actuator import MujocoCoupling
+
+    model = mujoco.MjModel.from_xml_string(_rotor_model(friction=0.0))
+    data = mujoco.MjData(model)
+    coupling = MujocoCoupling(model, data, _TorqueThenNaN(0.18, bad=4), ["motor"], ["out"])
+    assert coupling.run(3)  # three good steps: (tau / J) dt each
+    motor = model.joint("motor").dofadr[0]
+    assert data.qvel[motor] == pytest.approx(3 * 0.18 / 0.018 * 1e-3, rel=1e-9)
+    speed = data.qvel[motor]
+    assert not coupling.run(5)
+    assert data.qfrc_applied[motor] == 0.0
+    assert np.isfinite(data.qpos).all() and data.qvel[motor] == pytest.approx(speed, rel=1e-9)
+    assert data.time == pytest.approx(8e-3)
+
+
 def test_the_coupling_refuses_a_motor_side_inside_the_chain():
     """Two hinges in series (the motor side carrying the output) cannot take the friction."""
     import mujoco

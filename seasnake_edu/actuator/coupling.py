@@ -125,6 +125,24 @@ class MujocoCoupling:
             return status == 0
         return bool(np.isfinite(self.apply(dt)).all())
 
+    def run(self, nstep: int) -> bool:
+        """``nstep`` × (:meth:`step` on this instant's state; ``mj_step``) at the model's
+        timestep. Returns whether every motor torque was finite; after a non-finite one every
+        module's forces are zero for the remaining steps (no NaN enters the physics)."""
+        import mujoco
+
+        model, data, step = self.model, self.data, self.step
+        dt, mj_step = model.opt.timestep, mujoco.mj_step
+        finite = True
+        for _ in range(int(nstep)):
+            if finite and not step(dt):
+                finite = False
+            if not finite:
+                data.qfrc_applied[self.motor_dofs] = 0.0
+                data.qfrc_applied[self.output_dofs] = 0.0
+            mj_step(model, data)
+        return finite
+
     def _compiled_step(self):
         fn, args, finish = self._fn, self._args, self._finish
 

@@ -143,7 +143,6 @@ class TestStand:
         self.params = mujoco_joint_params(module, drivetrain)
         self.model = mujoco.MjModel.from_xml_string(_mjcf(load, self.sizes, self.params, self.dt))
         self.data = mujoco.MjData(self.model)
-        self._mj_step = mujoco.mj_step
         self.bank = ActuatorBank(1, module=module, drivetrain=drivetrain, seed=seed, noise=noise)
         self._qm = self.model.jnt_qposadr[self.model.joint("motor").id]
         self._qo = self.model.jnt_qposadr[self.model.joint("output").id]
@@ -171,13 +170,10 @@ class TestStand:
         self._pending += seconds
         n = int(np.floor(self._pending / self.dt + 1e-9))
         self._pending -= n * self.dt
-        for _ in range(n):
-            self._step()
-
-    def _step(self):
-        self.coupling.apply(self.dt)
-        self._mj_step(self.model, self.data)
-        self._steps += 1
+        finite = self.coupling.run(n)
+        self._steps += n
+        if not finite:
+            raise RuntimeError("the actuator model returned a non-finite torque")
 
     def apply_command(self, cmd) -> None:
         self.bank.apply_command(cmd)

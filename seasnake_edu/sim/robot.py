@@ -14,8 +14,8 @@ One physics step per firmware tick (1 ms). Each tick:
 
 The bank reads only ``qpos`` and ``qvel``, which step 1 leaves alone, so between
 samples the loop runs the bank and then one ``mj_step`` (the same arithmetic, one
-call); with the compiled actuator kernel the bank's step is a single call that reads
-and writes MuJoCo's arrays itself.
+call, :meth:`MujocoCoupling.run`); with the compiled actuator kernel the bank's step is a
+single call that reads and writes MuJoCo's arrays itself.
 
 A feedback packet holds the sample of the last tick of an :meth:`advance`:
 the actuator's encoders, currents and temperatures, and the IMUs read at the
@@ -283,22 +283,18 @@ class SimulatedRobot:
         self._run_faults(self.data.time, self.data.time + ticks * dt)
         mujoco = self.world._mj
         m, d, w = self.world.model, self.world.data, self.world
-        step = self.coupling.step  # the firmware reads this instant's state, sets the forces
-        mj_step = mujoco.mj_step
         saved = (d.time, d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy())
         unstable = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
         # The firmware reads only qpos/qvel, which MuJoCo's position and velocity stages leave
-        # alone, so between samples it can run before a whole mj_step (the same arithmetic as
+        # alone, so between samples it runs before each whole mj_step (the same arithmetic as
         # mj_step1, firmware, mj_step2, in one call).
-        for _ in range(ticks - 1):
-            if not step(dt):
-                self._bad_torque()
-            mj_step(m, d)
+        if not self.coupling.run(ticks - 1):
+            self._bad_torque()
         # the sample instant: kinematics and MuJoCo's sensors of this tick
         w.sensors_enabled(True)
         mujoco.mj_step1(m, d)
         self._snapshot(*w.motor_state())
-        if not step(dt):
+        if not self.coupling.step(dt):
             self._bad_torque()
         mujoco.mj_step2(m, d)
         w.sensors_enabled(False)
@@ -308,8 +304,8 @@ class SimulatedRobot:
             # MuJoCo resets the data on a bad acceleration, warning counters included, so a
             # second divergence can leave the count as it was: the clock going back tells
             or d.time < saved[0] + (ticks - 0.5) * dt
+            or not np.abs(d.qvel).max() <= MAX_SPEED  # (NaN fails it too)
             or not w.is_finite()
-            or np.abs(d.qvel).max() > MAX_SPEED
         )
         if diverged:
             self._trip(saved, saved[0] + ticks * dt)

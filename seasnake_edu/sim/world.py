@@ -8,6 +8,7 @@ writes.
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -156,5 +157,7 @@ class World:
             self.model.opt.disableflags |= int(self._sensor_bit)
 
     def is_finite(self) -> bool:
+        """Whether every position and velocity is finite (a NaN or inf makes their sum one; so
+        would values beyond 1e300, which no sane state has)."""
         d = self.data
-        return bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+        return math.isfinite(np.add.reduce(d.qpos)) and math.isfinite(np.add.reduce(d.qvel))
