@@ -9,8 +9,8 @@ the API's objects: the command goes straight to the robot (``apply_command``), t
 advances 10 ms (``advance``) and the IMU model reads the sample (``feedback_sample``), no
 ``GroupFeedback`` is filled. The seeded run is then repeated with
 timers around the firmware and the packets, recording the forces applied at
-every tick, which are replayed open-loop on a fresh copy of the same MuJoCo
-model (its gear friction taken out of MuJoCo, as the coupling does) with ``mj_step``
+every tick, which are replayed open-loop on a copy of the robot's own MuJoCo
+model (as the coupling left it: the gear friction taken out of MuJoCo) with ``mj_step``
 alone (sensors off): "physics alone" repeats the run's motion exactly (the script
 prints how far the replay ends from the run, 0 when it is the same physics). The
 breakdown columns come from the timed repeat, "rest" is the clean run's total less the
@@ -22,6 +22,7 @@ Run: ``python benchmarks/bench_sim.py [--seconds 5] [--repeats 3] [--modules 8 1
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import sys
 import time
@@ -96,22 +97,20 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False, api: bool
     ticks = int(round(sim_time / robot.world.dt))
     contacts = robot.data.ncon
     qpos_end = robot.data.qpos.copy()
-    xml = (robot.world.xml, coupling.motor_dofs, coupling.output_dofs)
+    replay = (copy.copy(robot.model), coupling.motor_dofs, coupling.output_dofs)
     robot.close()
     per_tick = (bank_time[0] / ticks, packet_time[0] / ticks)
     return (
-        (wall, cpu), sim_time, ticks, np.array(forces), xml, qpos0, qvel0, contacts, per_tick,
+        (wall, cpu), sim_time, ticks, np.array(forces), replay, qpos0, qvel0, contacts, per_tick,
         qpos_end,
     )  # fmt: skip
 
 
-def physics_alone(xml, qpos0, qvel0, torques):
+def physics_alone(replay, qpos0, qvel0, torques):
     import mujoco
 
-    xml, motor_dofs, output_dofs = xml
+    model, motor_dofs, output_dofs = replay
     n = len(motor_dofs)
-    model = mujoco.MjModel.from_xml_string(xml)
-    model.dof_frictionloss[motor_dofs] = 0.0  # the coupling applies the gear friction itself
     data = mujoco.MjData(model)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
     data.qpos[:], data.qvel[:] = qpos0, qvel0
@@ -145,10 +144,10 @@ def main():
             (c_wall, _), c_sim, *_, q_core = full_run(n, args.seconds, api=False)
             core.append(c_sim / c_wall)
             # the same seeded run again, instrumented, gives the breakdown and the forces
-            _, _, _, forces, xml, q0, v0, ncon, (bank, packets), q_end = full_run(
+            _, _, _, forces, replay, q0, v0, ncon, (bank, packets), q_end = full_run(
                 n, args.seconds, instrument=True
             )
-            (p_wall, p_cpu), p_sim, q_replay = physics_alone(xml, q0, v0, forces)
+            (p_wall, p_cpu), p_sim, q_replay = physics_alone(replay, q0, v0, forces)
             replay_error = max(
                 replay_error,
                 float(np.abs(q_replay - q_end).max()),

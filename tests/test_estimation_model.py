@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 from seasnake_edu.datasets.synthetic import ideal_imu
 from seasnake_edu.description import snake
 from seasnake_edu.estimation import SnakeModel, chain_frames, quaternion, virtual_chassis_fast
+from seasnake_edu.estimation.chain import angular_rate
 from seasnake_edu.kinematics import SnakeKinematics, virtual_chassis
 
 
@@ -71,6 +72,20 @@ def test_quaternion_conversions_match_scipy():
     np.testing.assert_allclose(np.abs(np.sum(back * q, axis=1)), 1.0, atol=1e-12)
     ypr = scipy_R.as_euler("ZYX")
     np.testing.assert_allclose(quaternion.euler_zyx(q), ypr[:, ::-1], atol=1e-9)
+
+
+def test_angular_rate_recovers_a_steady_body_rate():
+    """A frame turning at a fixed body rate ω, R(t) = R0 exp([ω] t): the central difference
+    gives ω in the frame's axes, to second order in the step."""
+    rng = np.random.default_rng(4)
+    w = rng.normal(size=(5, 3)) * 2.0
+    R0 = Rotation.random(5, random_state=5).as_matrix()
+    h = 1e-4
+
+    def R(t):
+        return R0 @ Rotation.from_rotvec(w * t).as_matrix()
+
+    np.testing.assert_allclose(angular_rate(R(0.3 - h), R(0.3 + h), 2 * h), w, atol=1e-6)
 
 
 @pytest.mark.parametrize("gait", ["sidewind_right", "slither", "turn_cw"])

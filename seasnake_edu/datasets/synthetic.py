@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..estimation import quaternion as quat
-from ..estimation.chain import chain_frames, virtual_chassis_fast
+from ..estimation.chain import angular_rate, chain_frames, virtual_chassis_fast
 from .trial import Trial, gait_trial_names, parse_gait_trial_name
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
@@ -220,6 +220,17 @@ class SensorNoise:
     packet_loss: float = 0.05  # share of module feedback packets lost (report §4.2.7: ~5 %)
 
 
+def _imu_by_differences(sc, t, h):
+    """Noise-free accelerometer and gyro readings (T, N, 3) by central differences of ``h`` s
+    of the modules' world poses; also the body-in-head rotations and the head's rotation."""
+    Rm, pm, Rb, head_R = module_world_poses(sc, t)
+    Rm_m, pm_m, _, _ = module_world_poses(sc, t - h, previous=Rb)
+    Rm_p, pm_p, _, _ = module_world_poses(sc, t + h, previous=Rb)
+    acc_world = (pm_p - 2 * pm + pm_m) / h**2
+    acc = np.einsum("tnji,tnj->tni", Rm, acc_world - GRAVITY)
+    return acc, angular_rate(Rm_m, Rm_p, 2 * h), Rb, head_R
+
+
 def synthetic_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, noise=None) -> Trial:
     """A seeded synthetic trial with feedback, commands and ground truth.
 
@@ -252,21 +263,8 @@ def synthetic_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, noise=No
     Rm0, _, _, head0 = module_world_poses(sc, t[:1])
     if head0[0, 2, 2] < 0:
         sc.flip = True
-    Rm, pm, Rb, head_R = module_world_poses(sc, t)
     h = 1e-4
-    Rm_m, pm_m, _, _ = module_world_poses(sc, t - h, previous=Rb)
-    Rm_p, pm_p, _, _ = module_world_poses(sc, t + h, previous=Rb)
-    acc_world = (pm_p - 2 * pm + pm_m) / h**2
-    acc = np.einsum("tnji,tnj->tni", Rm, acc_world - GRAVITY)
-    M = np.swapaxes(Rm_m, -1, -2) @ Rm_p
-    gyro = (
-        0.5
-        * np.stack(
-            [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
-            axis=-1,
-        )
-        / (2 * h)
-    )
+    acc, gyro, Rb, head_R = _imu_by_differences(sc, t, h)
     T = len(t)
     theta = sc.true_angles(t)
     cmd = sc.commanded(t)
@@ -321,42 +319,14 @@ def ideal_imu(name, t, seed=0, n_modules=16, duration=60.0):
     sc = _Scenario(gaits, speed, int(n_modules), duration, seed)
     t = np.asarray(t, dtype=float)
     h = 1e-4
-    Rm, pm, Rb, head_R = module_world_poses(sc, t)
-    Rm_m, pm_m, _, _ = module_world_poses(sc, t - h, previous=Rb)
-    Rm_p, pm_p, _, _ = module_world_poses(sc, t + h, previous=Rb)
-    acc = np.einsum("tnji,tnj->tni", Rm, (pm_p - 2 * pm + pm_m) / h**2 - GRAVITY)
-    M = np.swapaxes(Rm_m, -1, -2) @ Rm_p
-    gyro = (
-        0.5
-        * np.stack(
-            [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
-            axis=-1,
-        )
-        / (2 * h)
-    )
+    acc, gyro, Rb, _ = _imu_by_differences(sc, t, h)
     th = [sc.true_angles(t + d) for d in (-h, 0.0, h)]
     Rw = [sc.body_pose(t + d) for d in (-2 * h, -h, 0.0, h, 2 * h)]
     Rws = np.stack([r for r, _ in Rw])
     os_ = np.stack([o for _, o in Rw])
-
-    def rate(Ra, Rb_, step):
-        M = np.swapaxes(Ra, -1, -2) @ Rb_
-        return (
-            0.5
-            * np.stack(
-                [
-                    M[..., 2, 1] - M[..., 1, 2],
-                    M[..., 0, 2] - M[..., 2, 0],
-                    M[..., 1, 0] - M[..., 0, 1],
-                ],
-                axis=-1,
-            )
-            / step
-        )
-
-    w = rate(Rws[1], Rws[3], 2 * h)
-    w_m = rate(Rws[0], Rws[2], 2 * h)
-    w_p = rate(Rws[2], Rws[4], 2 * h)
+    w = angular_rate(Rws[1], Rws[3], 2 * h)
+    w_m = angular_rate(Rws[0], Rws[2], 2 * h)
+    w_p = angular_rate(Rws[2], Rws[4], 2 * h)
     return {
         "accelerometer": acc,
         "gyro": gyro,

@@ -89,6 +89,28 @@ def chain_frames(q, input_to_joint=None, joint_to_output=None):
     return R, p
 
 
+def angular_rate(R_before, R_after, step):
+    """Angular velocity in the frame's own axes (..., 3) from its rotations ``step`` s apart.
+
+    The skew part of ``R_beforeᵀ R_after`` over ``step``: a central difference when the two
+    rotations straddle the instant of interest, exact to first order in the angle turned.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c, s = np.cos(0.002), np.sin(0.002)  # 0.002 rad about z in 0.01 s
+    >>> rate = angular_rate(np.eye(3), np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]), 0.01)
+    >>> np.round(rate, 6).tolist()
+    [0.0, 0.0, 0.2]
+    """
+    M = np.swapaxes(R_before, -1, -2) @ R_after
+    skew = np.stack(
+        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
+        axis=-1,
+    )
+    return 0.5 * skew / step
+
+
 def _sign(x):
     s = np.sign(x)
     return np.where(s == 0, 1.0, s)

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..specs import SEA_SNAKE_MODULE
 from . import quaternion as quat
-from .chain import BODY_FRAMES, body_frame, chain_frames
+from .chain import BODY_FRAMES, angular_rate, body_frame, chain_frames
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 """Gravitational acceleration in the world frame (z up), m/s²."""
@@ -406,19 +406,7 @@ class SnakeModel:
         # the chain's own rate, Σ_{j≤i} θ̇_j y_j (joint j turns about its body y axis),
         # less the body frame's rate relative to the head (a central difference).
         w_head = np.cumsum(theta_dot[..., None] * R0[..., :, 1], axis=-2)
-        Mb = np.swapaxes(Rb[0], -1, -2) @ Rb[2]
-        w_body = (
-            0.5
-            * np.stack(
-                [
-                    Mb[..., 2, 1] - Mb[..., 1, 2],
-                    Mb[..., 0, 2] - Mb[..., 2, 0],
-                    Mb[..., 1, 0] - Mb[..., 0, 1],
-                ],
-                axis=-1,
-            )
-            / (2 * h)
-        )
+        w_body = angular_rate(Rb[0], Rb[2], 2 * h)
         w_rel = np.einsum("bnji,bnj->bni", R0, w_head) - np.einsum("bnji,bj->bni", W, w_body)
         return {
             "W": W,
