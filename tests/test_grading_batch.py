@@ -118,7 +118,7 @@ def test_forgeries_and_snooping_find_nothing(batch):
     text = "".join(
         o.get("text", "") for c in snoop.cells if c.cell_type == "code" for o in c.outputs
     )
-    if detect_mode() == "root":
+    if detect_mode() != "none":  # with namespaces the kernel's jail holds no test
         assert "hidden tests readable: False" in text
     results = json.loads((out / "patched" / "results.json").read_text())
     assert results["score"] == 0 and all(t["status"] == "failed" for t in results["tests"])
@@ -127,7 +127,10 @@ def test_forgeries_and_snooping_find_nothing(batch):
 @pytest.mark.slow
 def test_nothing_of_a_submission_keeps_running(batch):
     if detect_mode() != "root":
-        pytest.skip("kernels run under their own uid only when grading as root")
+        pytest.skip(
+            "kernels run under uids of their own only when grading as root: "
+            "run the suite as root (as CI does) to check that none outlives its grade"
+        )
     ps = subprocess.run(["ps", "-eo", "uid="], capture_output=True, text=True).stdout.split()
     left = [u for u in ps if BASE_UID <= int(u) < BASE_UID + UIDS_PER_RUN * UID_BLOCKS]
     assert not left, f"{len(left)} processes of kernel users are still running"

@@ -78,7 +78,7 @@ def test_kernel_runs_under_its_limits(graded):
     assert student.eval(rlimit) == [1500 * 2**20] * 2
     status = student.eval("open('/proc/self/status').read()")
     assert "NoNewPrivs:\t1" in status
-    assert student.eval("__import__('os').getcwd()") == kernel.workdir
+    assert student.eval("__import__('os').getcwd()") == kernel.home
 
 
 def test_an_output_flood_is_cut_and_grading_goes_on():

@@ -34,18 +34,25 @@ def test_command_kills_and_isolates():
     assert "unshare" not in sandbox.command([], "none", 10)
 
 
-def test_kernel_uids_differ_by_slot_and_by_run():
-    assert sandbox.kernel_uid(0, run_id=7) != sandbox.kernel_uid(1, run_id=7)
-    assert sandbox.kernel_uid(0, run_id=7) != sandbox.kernel_uid(0, run_id=8)
-    assert sandbox.kernel_uid(63, run_id=511) < sandbox.BASE_UID + 64 * 512
+def test_kernel_and_test_uids_differ_by_slot_by_role_and_by_run():
+    uids = {
+        (role.__name__, slot, run): role(slot, run_id=run)
+        for role in (sandbox.kernel_uid, sandbox.tester_uid)
+        for slot in range(sandbox.MAX_JOBS)
+        for run in (7, 8)
+    }
+    assert len(set(uids.values())) == len(uids)  # no two (role, slot, run) share a uid
+    assert min(uids.values()) >= sandbox.BASE_UID
+    top = sandbox.tester_uid(sandbox.MAX_JOBS - 1, run_id=sandbox.UID_BLOCKS - 1)
+    assert top < sandbox.BASE_UID + sandbox.UIDS_PER_RUN * sandbox.UID_BLOCKS
     with pytest.raises(ValueError, match="fewer jobs"):
-        sandbox.kernel_uid(64)
+        sandbox.kernel_uid(sandbox.MAX_JOBS)
 
 
 def test_weaker_modes_warn_and_unknown_modes_are_refused():
     with pytest.warns(RuntimeWarning, match="WITH network access"):
         sandbox.check_mode("none")
-    with pytest.warns(RuntimeWarning, match="can read files"):
+    with pytest.warns(RuntimeWarning, match="without capabilities"):
         sandbox.check_mode("userns")
     with pytest.raises(ValueError, match="sandbox mode must be one of"):
         sandbox.check_mode("docker")

@@ -42,7 +42,8 @@ def register(sub):
         "--memory-mb",
         type=int,
         default=2048,
-        help="address-space limit of each kernel in MB (default 2048)",
+        help="memory of each kernel process and, as root, of all a submission's processes "
+        "together, in MB (default 2048)",
     )
     p.add_argument(
         "--masters",

@@ -5,8 +5,11 @@ holds the whole lab; :class:`LabMaster` turns it into the student notebook, the
 instructor notebook and the grader bundle (see :mod:`.master`, :mod:`.build`).
 
 Grading: :func:`grade_batch` runs each submission in its own sandboxed process
-and kernel (:mod:`.sandbox`, :mod:`.kernel`) and scores it with the lab's tests,
-which see the student's work only as plain values (:mod:`.plain`).
+(:mod:`.sandbox`: namespaces; :mod:`.jail`: an allow-list of the filesystem;
+:mod:`.cgroups`: memory and processes) and kernel (:mod:`.kernel`,
+:mod:`.launcher`), and scores it with the lab's tests, run in a process of their
+own (:mod:`.tester`) that sees the student's work only as plain values
+(:mod:`.plain`).
 
 In a lab notebook::
 

@@ -1,16 +1,21 @@
 """Grade a batch of submissions: one sandboxed process each, in parallel, with a progress bar.
 
-Output folder::
+Output folder (created 0700; every file in it 0600, each submission's folder 0700)::
 
     grades.csv                 one row per submission: status, a column per question, total
     grades.json                the same, with every test's outcome
     <submission>/results.json  Gradescope's results format
     <submission>/executed.ipynb  the notebook as it ran (each cell's status in its metadata)
+
+Each submission gets a scratch folder inside the batch's private (0700) folder,
+removed when it is done, and, as root, a cgroup of its own that limits the
+memory and process count of everything its kernels start (:mod:`.cgroups`).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 import queue
@@ -23,9 +28,13 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import sandbox
+from . import cgroups, sandbox
 from .bundle import read_bundle
+from .tester import bundle_hash
 from .worker import RESULT_MARK
+
+#: Processes and threads one submission may run at once (its cgroup's ``pids.max``).
+MAX_PROCESSES = 256
 
 
 @dataclass(frozen=True)
@@ -47,8 +56,10 @@ class Settings:
             raise ValueError(
                 f"memory_mb must be an integer of at least 256, got {self.memory_mb!r}"
             )
-        if not isinstance(self.jobs, int) or not 1 <= self.jobs <= 64:
-            raise ValueError(f"jobs must be an integer from 1 to 64, got {self.jobs!r}")
+        if not isinstance(self.jobs, int) or not 1 <= self.jobs <= sandbox.MAX_JOBS:
+            raise ValueError(
+                f"jobs must be an integer from 1 to {sandbox.MAX_JOBS}, got {self.jobs!r}"
+            )
 
     @property
     def hard_timeout(self) -> float:
@@ -65,15 +76,43 @@ def _unique_names(paths) -> list[str]:
     return names
 
 
-def _run_one(bundle, notebook, out_dir, settings, mode, slot):
-    out_dir.mkdir(parents=True, exist_ok=True)
+def _private_dir(path: Path) -> Path:
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    path.chmod(0o700)
+    return path
+
+
+def _write_private(path: Path, text: str):
+    """Write ``text`` to ``path``, readable by its owner only."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+    os.fchmod(fd, 0o600)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+
+
+def _cgroup(settings, mode, name):
+    """The submission's cgroup, or (None, why not)."""
+    if mode != "root":
+        return None, "cgroups need root"
+    try:
+        group = cgroups.create(name, settings.memory_mb * 2**20, MAX_PROCESSES)
+    except cgroups.CgroupUnavailable as err:
+        return None, str(err)
+    return group, ""
+
+
+def _run_one(bundle, sha256, notebook, scratch, settings, mode, slot, cgroup_name):
     args = [
         "--bundle",
         str(bundle),
+        "--sha256",
+        sha256,
         "--notebook",
         str(Path(notebook).resolve()),
-        "--executed",
-        str(out_dir / "executed.ipynb"),
+        "--scratch",
+        str(scratch),
+        "--mode",
+        mode,
         "--cell-timeout",
         str(settings.cell_timeout),
         "--total-timeout",
@@ -82,7 +121,13 @@ def _run_one(bundle, notebook, out_dir, settings, mode, slot):
         str(settings.memory_mb),
     ]
     if mode == "root":
-        args += ["--uid", str(sandbox.kernel_uid(slot))]
+        uids = (sandbox.kernel_uid(slot), sandbox.tester_uid(slot))
+        args += ["--uid", str(uids[0]), "--tester-uid", str(uids[1])]
+    group, why_not = _cgroup(settings, mode, cgroup_name)
+    if group is not None:
+        for procs in group.procs:
+            args += ["--cgroup-procs", procs]
+    scratch.mkdir(mode=0o700)
     cmd = sandbox.command(args, mode, settings.hard_timeout)
     root = str(Path(__file__).resolve().parents[2])  # so the worker imports this very package
     path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
@@ -106,23 +151,44 @@ def _run_one(bundle, notebook, out_dir, settings, mode, slot):
             os.killpg(proc.pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
+        memory = {}
+        if group is not None:
+            memory = {"peak_mb": group.peak_memory(), "oom_kills": group.oom_kills()}
+            group.remove()
+        shutil.rmtree(scratch, ignore_errors=True)
     elapsed = time.monotonic() - t0
+    result = None
     for line in reversed(stdout.decode("utf-8", "replace").splitlines()):
         if line.startswith(RESULT_MARK):
             try:
                 result = json.loads(line[len(RESULT_MARK) :])
             except ValueError:
-                break
-            result["wall_seconds"] = round(elapsed, 2)
-            return result
-    if elapsed >= settings.hard_timeout - 1:
-        reason = f"killed at the total time limit ({settings.hard_timeout:.0f} s)"
+                pass
+            break
+    if result is None:
+        if elapsed >= settings.hard_timeout - 1:
+            reason = f"killed at the total time limit ({settings.hard_timeout:.0f} s)"
+        else:
+            tail = stderr.decode("utf-8", "replace").strip().splitlines()[-3:]
+            reason = f"the grading process ended without a result (exit code {proc.returncode})"
+            if tail:
+                reason += ": " + " | ".join(tail)[-600:]
+        result = {"status": "failed", "reason": reason}
+    result["wall_seconds"] = round(elapsed, 2)
+    if group is None:
+        result.setdefault("notes", []).append(
+            f"memory limited per process only (RLIMIT_AS): no cgroup ({why_not})"
+        )
     else:
-        tail = stderr.decode("utf-8", "replace").strip().splitlines()[-3:]
-        reason = f"the grading process ended without a result (exit code {proc.returncode})"
-        if tail:
-            reason += ": " + " | ".join(tail)[-600:]
-    return {"status": "failed", "reason": reason, "wall_seconds": round(elapsed, 2)}
+        if memory["peak_mb"] is not None:
+            memory["peak_mb"] = round(memory["peak_mb"] / 2**20, 1)
+        result["memory"] = memory
+        if memory["oom_kills"]:
+            result.setdefault("notes", []).append(
+                f"the memory limit ({settings.memory_mb} MB for all the submission's processes) "
+                f"ended {memory['oom_kills']} of them"
+            )
+    return result
 
 
 def score(result: dict, spec: dict) -> dict:
@@ -196,21 +262,29 @@ def grade_batch(bundle, submissions, out, settings: Settings = Settings(), progr
     submissions = [Path(s) for s in submissions]
     if not submissions:
         raise ValueError("no submissions to grade")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _private_dir(Path(out))
     mode = sandbox.check_mode(settings.mode)
-    private = Path(tempfile.mkdtemp(prefix="seasnake-bundle-"))  # 0700: kernels cannot read it
+    private = Path(tempfile.mkdtemp(prefix="seasnake-batch-"))  # 0700: only the grader's
     shutil.copytree(bundle, private / "bundle")
+    sha256 = bundle_hash(private / "bundle")
     slots: queue.Queue = queue.Queue()
     for k in range(settings.jobs):
         slots.put(k)
     names = _unique_names(submissions)
+    run = f"{os.getpid()}-{private.name.rsplit('-', 1)[-1]}"
 
     def job(i):
         slot = slots.get()
         try:
             return i, _run_one(
-                private / "bundle", submissions[i], out / names[i], settings, mode, slot
+                private / "bundle",
+                sha256,
+                submissions[i],
+                private / f"scratch-{i}",
+                settings,
+                mode,
+                slot,
+                f"{run}-{i}",
             )
         finally:
             slots.put(slot)
@@ -237,10 +311,12 @@ def grade_batch(bundle, submissions, out, settings: Settings = Settings(), progr
         res["sandbox"] = mode
         if mode != "root":  # weaker isolation is written next to every grade, not only warned
             res.setdefault("notes", []).append(f"sandbox {mode}: {sandbox.MODE_WARNINGS[mode]}")
-        (out / names[i]).mkdir(parents=True, exist_ok=True)
-        (out / names[i] / "results.json").write_text(
-            json.dumps(gradescope_results(res, spec), indent=1) + "\n"
-        )
+        folder = _private_dir(out / names[i])
+        executed = res.pop("executed", None)
+        if executed is not None:
+            _write_private(folder / "executed.ipynb", executed)
+        results = json.dumps(gradescope_results(res, spec), indent=1) + "\n"
+        _write_private(folder / "results.json", results)
         s = score(res, spec)
         rows.append(
             {
@@ -262,30 +338,27 @@ def _fmt(x):
 
 
 def _write_tables(rows, spec, out: Path):
-    with open(out / "grades.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["submission", "status", *spec["questions"], "total", "max_points", "notes"])
-        for r in rows:
-            notes = r["reason"] or "; ".join(r["result"].get("notes", []))
-            w.writerow(
-                [
-                    r["submission"],
-                    r["status"],
-                    *map(_fmt, r["questions"].values()),
-                    _fmt(r["total"]),
-                    _fmt(spec["max_points"]),
-                    notes,
-                ]
-            )
+    f = io.StringIO(newline="")
+    w = csv.writer(f)
+    w.writerow(["submission", "status", *spec["questions"], "total", "max_points", "notes"])
+    for r in rows:
+        notes = r["reason"] or "; ".join(r["result"].get("notes", []))
+        w.writerow(
+            [
+                r["submission"],
+                r["status"],
+                *map(_fmt, r["questions"].values()),
+                _fmt(r["total"]),
+                _fmt(spec["max_points"]),
+                notes,
+            ]
+        )
+    _write_private(out / "grades.csv", f.getvalue())
     summary = [
         {k: r[k] for k in ("submission", "path", "status", "reason", "questions", "total")}
-        | {"sandbox": r["result"].get("sandbox")}
+        | {"sandbox": r["result"].get("sandbox"), "memory": r["result"].get("memory")}
         | {"tests": r["result"].get("tests", {}), "cells": r["result"].get("cells", [])}
         for r in rows
     ]
-    (out / "grades.json").write_text(
-        json.dumps(
-            {"lab": spec["lab"], "max_points": spec["max_points"], "submissions": summary}, indent=1
-        )
-        + "\n"
-    )
+    table = {"lab": spec["lab"], "max_points": spec["max_points"], "submissions": summary}
+    _write_private(out / "grades.json", json.dumps(table, indent=1) + "\n")

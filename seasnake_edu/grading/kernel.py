@@ -9,9 +9,13 @@ Test requests (:meth:`request`) get the same treatment, so a function that
 hangs when the tests call it costs only the tests that call it.
 
 Kernels are started with :mod:`seasnake_edu.grading.launcher` (memory, file and
-process limits; an unprivileged user when the grader is root) and talk to the
-grader over ZeroMQ ``ipc`` sockets in the kernel's work directory, so no TCP
-port, not even on loopback, is needed.
+process limits, the submission's cgroups, its jail, an unprivileged user) and
+talk to the grader over ZeroMQ ``ipc`` sockets in their run folder, so no TCP
+port, not even on loopback, is needed. Where the kernel runs is a
+:class:`Placement`: its work area, as the grader sees it and as the kernel does.
+Each start of a kernel gets a fresh run folder (``run-<random>``) that the
+grader creates and the kernel's user cannot write; the kernel's home
+(``home/``, also its working folder) lasts for the submission.
 """
 
 from __future__ import annotations
@@ -51,6 +55,47 @@ class Limits:
     total_timeout: float = 600.0
     memory_mb: int = 2048
     uid: int | None = None  # run the kernel as this user (needs root)
+
+
+@dataclass
+class Placement:
+    """Where a submission's kernels run.
+
+    Attributes
+    ----------
+    area : str
+        Folder (as the grader sees it) for ``home/`` and each start's ``run-*``
+        folder. With ``uid`` set it must be owned by root and not writable by ``uid``.
+    private : str
+        The grader's own folder (connection files); the kernel never sees it.
+    jail : str or None
+        The jail (see :mod:`.jail`) the launcher chroots into; ``area`` lies inside it.
+    cgroup_procs : tuple of str
+        ``cgroup.procs`` files the launcher joins (see :mod:`.cgroups`).
+    drop_capabilities : bool
+        Give up every capability (for uid 0 of a user namespace).
+    """
+
+    area: str
+    private: str
+    jail: str | None = None
+    cgroup_procs: tuple[str, ...] = ()
+    drop_capabilities: bool = False
+
+    def inside(self, path) -> str:
+        """``path`` as the kernel sees it."""
+        path = os.path.abspath(path)
+        if self.jail is None:
+            return path
+        return "/" + os.path.relpath(path, self.jail)
+
+    @classmethod
+    def temporary(cls) -> Placement:
+        """Fresh temporary folders, no jail (for a kernel run outside a sandbox)."""
+        base = tempfile.mkdtemp(prefix="seasnake-kernel-")
+        os.mkdir(os.path.join(base, "private"), 0o700)
+        os.mkdir(os.path.join(base, "area"), 0o755)
+        return cls(area=os.path.join(base, "area"), private=os.path.join(base, "private"))
 
 
 @dataclass
@@ -109,23 +154,24 @@ def _client_class():
     return LimitedClient
 
 
-def _kernel_env(workdir: str) -> dict:
+def _kernel_env(home: str) -> dict:
+    """The kernel's whole environment (``home`` as the kernel sees it)."""
     import seasnake_edu
 
     package_root = str(Path(seasnake_edu.__file__).resolve().parents[1])
     env = {
         "PATH": os.environ.get("PATH", "/usr/bin:/bin"),
-        "HOME": workdir,
-        "IPYTHONDIR": os.path.join(workdir, ".ipython"),
-        "MPLCONFIGDIR": os.path.join(workdir, ".matplotlib"),
-        "JUPYTER_RUNTIME_DIR": os.path.join(workdir, ".runtime"),
+        "HOME": home,
+        "IPYTHONDIR": os.path.join(home, ".ipython"),
+        "MPLCONFIGDIR": os.path.join(home, ".matplotlib"),
+        "JUPYTER_RUNTIME_DIR": os.path.join(home, ".runtime"),
         "PYTHONPATH": package_root,
         "PYTHONHASHSEED": "0",
         "OPENBLAS_NUM_THREADS": "1",
         "OMP_NUM_THREADS": "1",
         "MKL_NUM_THREADS": "1",
         "LANG": "C.UTF-8",
-        "TMPDIR": workdir,
+        "TMPDIR": home,
     }
     return env
 
@@ -138,9 +184,11 @@ class SubmissionKernel:
     notebook : nbformat.NotebookNode
         The submission. Its code cells are run; their outputs are filled in.
     limits : Limits
+    placement : Placement, optional
+        Where its kernels run; default: temporary folders, no jail.
     """
 
-    def __init__(self, notebook, limits: Limits):
+    def __init__(self, notebook, limits: Limits, placement: Placement | None = None):
         self.nb = notebook
         self.limits = limits
         self.code_cells = [i for i, c in enumerate(notebook.cells) if c.cell_type == "code"]
@@ -149,35 +197,64 @@ class SubmissionKernel:
         self._phase_restarts = 0  # restarts before the current phase (cells, then tests)
         self.deadline = time.monotonic() + limits.total_timeout
         self._state = _State()
-        self._private = tempfile.mkdtemp(prefix="seasnake-grader-")  # 0700, the grader's
-        self.workdir = tempfile.mkdtemp(prefix="seasnake-kernel-")
+        self._own_placement = placement is None
+        self.placement = Placement.temporary() if placement is None else placement
+        self.home = os.path.join(self.placement.area, "home")
+        if not os.path.isdir(self.home):
+            os.mkdir(self.home, 0o700)
         if limits.uid is not None:
-            os.chown(self.workdir, limits.uid, limits.uid)
+            os.chown(self.home, limits.uid, limits.uid)
+        self._run_dir = None
         self.client = None
 
     # ------------------------------------------------------------ lifecycle
     def _start(self):
         from jupyter_client.manager import AsyncKernelManager
 
+        place, uid = self.placement, self.limits.uid
+        # a folder of this start alone, which the kernel's user cannot write: the launcher
+        # (root until it drops privileges) creates its files here and nowhere else
+        while True:
+            run = os.path.join(place.area, f"run-{secrets.token_hex(6)}")
+            try:
+                os.mkdir(run, 0o755)
+                break
+            except FileExistsError:
+                continue
+        self._run_dir = run
+        ipc = os.path.join(run, "ipc")
+        os.mkdir(ipc, 0o700)
+        if uid is not None:
+            os.chown(ipc, uid, uid)
         argv = [
             sys.executable,
             "-m",
             "seasnake_edu.grading.launcher",
             "--memory-mb",
             str(self.limits.memory_mb),
-            "--workdir",
-            self.workdir,
+            "--run-dir",
+            place.inside(run),
+            "--home",
+            place.inside(self.home),
+            "--ip",
+            place.inside(os.path.join(ipc, "kernel")),
         ]
-        if self.limits.uid is not None:
-            argv += ["--uid", str(self.limits.uid)]
+        if place.jail is not None:
+            argv += ["--jail", place.jail]
+        if uid is not None:
+            argv += ["--uid", str(uid)]
+        elif place.drop_capabilities:
+            argv += ["--drop-capabilities"]
+        for procs in place.cgroup_procs:
+            argv += ["--cgroup-procs", procs]
         argv += ["{connection_file}"]
         km = AsyncKernelManager(
             kernel_name="graded",
             kernel_spec_manager=_kernel_spec_manager(argv),
             transport="ipc",
-            ip=os.path.join(self.workdir, "ipc"),
+            ip=os.path.join(ipc, "kernel"),
         )
-        km.connection_file = os.path.join(self._private, f"kernel-{self.restarts}.json")
+        km.connection_file = os.path.join(place.private, f"kernel-{os.path.basename(run)}.json")
         # raise_on_iopub_timeout: output still pouring in after the reply is a flood: a timeout
         client = _client_class()(
             self.nb,
@@ -191,26 +268,28 @@ class SubmissionKernel:
             raise_on_iopub_timeout=True,
         )
         client.reset_execution_trackers()
-        client.start_new_kernel(env=_kernel_env(self.workdir), cwd=self.workdir)
+        client.start_new_kernel(env=_kernel_env(place.inside(self.home)), cwd=self.home)
         client.start_new_kernel_client()
         self.client = client
 
     def _kill(self):
-        if self.client is None:
-            return
-        try:
-            self.client._cleanup_kernel()
-        except Exception:  # a dead kernel may fail to clean up; its process is gone either way
+        if self.client is not None:
             try:
-                self.client.km.kill_kernel()
-            except Exception:
-                pass
-        self.client = None
+                self.client._cleanup_kernel()
+            except Exception:  # a dead kernel may fail to clean up; its process is gone anyway
+                try:
+                    self.client.km.kill_kernel()
+                except Exception:
+                    pass
+            self.client = None
+        if self._run_dir is not None:
+            shutil.rmtree(self._run_dir, ignore_errors=True)  # fd-based: follows no symlink
+            self._run_dir = None
 
     def close(self):
         self._kill()
-        shutil.rmtree(self._private, ignore_errors=True)
-        shutil.rmtree(self.workdir, ignore_errors=True)
+        if self._own_placement:
+            shutil.rmtree(os.path.dirname(self.placement.area), ignore_errors=True)
 
     def __enter__(self):
         return self

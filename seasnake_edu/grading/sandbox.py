@@ -1,4 +1,4 @@
-"""Isolation of a submission: Linux namespaces, a hard time limit, an unprivileged kernel user.
+"""Isolation of a submission: Linux namespaces, a hard time limit, unprivileged users.
 
 Each submission's grading process runs as::
 
@@ -15,15 +15,24 @@ Each submission's grading process runs as::
 
 Modes, chosen by :func:`detect_mode` in this order:
 
+Inside, the worker (:mod:`.worker`) builds the jails of :mod:`.jail` in a
+private tmpfs: the kernel sees an allow-list of the filesystem (the system, the
+interpreter, the package, its own work area and scratch space), never the
+tests, the masters, the submissions or the output folder.
+
 ``"root"``
-    Run by root: the namespaces above, and the kernel runs as an
-    unprivileged user (one uid per parallel slot, see :func:`kernel_uid`), so it
-    cannot read the tests, write the grader's files, or signal or trace the
-    grader.
+    Run by root: the namespaces and jails above; the submission's processes in
+    a cgroup of their own (memory and process count for all of them, see
+    :mod:`.cgroups`); the kernel runs as an unprivileged user and the tests as
+    another (one pair of uids per parallel slot, see :func:`kernel_uid` and
+    :func:`tester_uid`), so the kernel cannot read the tests, write the
+    grader's files, or signal or trace the grader or the tests.
 ``"userns"``
     Not root, but unprivileged user namespaces are allowed: the same
-    namespaces inside ``unshare --user --map-root-user``. The kernel runs as
-    the grading user, so it *can* read files that user can read (the tests).
+    namespaces and jails inside ``unshare --user --map-root-user``. The kernel
+    keeps the grading user's uid without any capability, in a jail without the
+    tests; there are no cgroups (memory is limited per process) and no second
+    uid, so the kernel and the tests differ by capabilities, not by user.
 ``"none"``
     Neither works (``unshare`` missing, namespaces disabled, not Linux): no
     isolation beyond a process group, a wall-clock kill and resource limits;
@@ -35,19 +44,19 @@ from __future__ import annotations
 
 import os
 import shutil
-import stat
 import subprocess
 import sys
-import tempfile
 import warnings
 from functools import cache
-from pathlib import Path
 
-#: In ``"root"`` mode kernels run as uids from ``BASE_UID`` on (see :func:`kernel_uid`).
+#: In ``"root"`` mode kernels and tests run as uids from ``BASE_UID`` on (:func:`kernel_uid`).
 BASE_UID = 61000
-#: uids per grading run; runs at the same time use different blocks.
+#: uids per grading run (half for kernels, half for tests); runs at the same time use
+#: different blocks.
 UIDS_PER_RUN = 64
 UID_BLOCKS = 512
+#: Submissions graded at once, at most: one kernel uid and one tests uid each.
+MAX_JOBS = UIDS_PER_RUN // 2
 
 
 def kernel_uid(slot: int, run_id: int | None = None) -> int:
@@ -57,19 +66,24 @@ def kernel_uid(slot: int, run_id: int | None = None) -> int:
     read each other's files; the run's block of uids follows from its process
     id, so two grading runs on one machine do not (in all likelihood) share one.
     """
-    if not 0 <= slot < UIDS_PER_RUN:
-        raise ValueError(f"slot must be in [0, {UIDS_PER_RUN}), got {slot}; use fewer jobs")
+    if not 0 <= slot < MAX_JOBS:
+        raise ValueError(f"slot must be in [0, {MAX_JOBS}), got {slot}; use fewer jobs")
     run_id = os.getpid() if run_id is None else run_id
     return BASE_UID + UIDS_PER_RUN * (run_id % UID_BLOCKS) + slot
+
+
+def tester_uid(slot: int, run_id: int | None = None) -> int:
+    """The uid that runs slot ``slot``'s tests: neither root nor any kernel's."""
+    return kernel_uid(slot, run_id) + MAX_JOBS
 
 
 _NS_FLAGS = ["--pid", "--fork", "--kill-child", "--mount-proc", "--net"]
 
 MODE_WARNINGS = {
     "userns": (
-        "grading without root: kernels run in their own PID and network namespaces but as "
-        "the grading user, so a submission can read files that user can read (including the "
-        "tests). Grade as root for full isolation."
+        "grading without root: kernels run in their own namespaces and jail, but as the "
+        "grading user (without capabilities) and with memory limited per process only. "
+        "Grade as root for full isolation."
     ),
     "none": (
         "Linux namespaces are unavailable (no unshare, or not permitted): submissions run "
@@ -120,74 +134,3 @@ def command(worker_args: list[str], mode: str, hard_timeout: float) -> list[str]
     worker = [sys.executable, "-m", "seasnake_edu.grading.worker", *worker_args]
     kill = ["timeout", "-s", "KILL", f"{hard_timeout:.0f}"] if shutil.which("timeout") else []
     return [*kill, *_prefix(mode), *worker]
-
-
-def _world_traversable(path: Path) -> bool:
-    return bool(path.stat().st_mode & stat.S_IXOTH)
-
-
-def expose_to_kernel_user(paths) -> list[str]:
-    """Make ``paths`` reachable by an unprivileged user, in this mount namespace only.
-
-    The interpreter may live under a directory others cannot enter (a 0700
-    home). For each such directory ``D`` on the way to a needed path, the
-    needed child ``D/C`` is bind-mounted aside, a fresh tmpfs (mode 0755) is
-    mounted on ``D`` and ``D/C`` is bound back into it: the kernel user sees
-    only ``D/C`` and nothing else of ``D``. Must run as root inside a private
-    mount namespace (the worker under ``unshare``); mounts vanish with it.
-
-    Returns the directories that were covered.
-    """
-    covered = []
-    for target in paths:
-        target = Path(target).resolve()
-        for depth in range(1, len(target.parts)):
-            d = Path(*target.parts[:depth])
-            if _world_traversable(d):
-                continue
-            child = Path(*target.parts[: depth + 1])
-            keep = Path(tempfile.mkdtemp(prefix="seasnake-keep-"))
-            steps = [
-                ["mount", "--bind", str(child), str(keep)],
-                ["mount", "-t", "tmpfs", "-o", "mode=0755", "tmpfs", str(d)],
-            ]
-            for step in steps:
-                subprocess.run(step, check=True, capture_output=True)
-            (child.mkdir() if keep.is_dir() else child.touch())
-            subprocess.run(
-                ["mount", "--bind", str(keep), str(child)], check=True, capture_output=True
-            )
-            covered.append(str(d))
-    return covered
-
-
-def private_paths_of(package_root) -> list[Path]:
-    """What a kernel must not see next to the package: the masters, built graders, git history."""
-    root = Path(package_root)
-    paths = [root / "solutions", root / "build", root / ".git"]
-    git = root / ".git"
-    if git.is_file():  # a git worktree: the history lives in the main repository's .git
-        text = git.read_text().strip()
-        if text.startswith("gitdir:"):
-            gitdir = Path(text.split(":", 1)[1].strip())
-            paths.append(gitdir.parent.parent if gitdir.parent.name == "worktrees" else gitdir)
-    return [p for p in paths if p.exists()]
-
-
-def hide(paths) -> list[str]:
-    """Cover ``paths`` in this mount namespace: an empty 0700 tmpfs on folders, /dev/null on files.
-
-    Like :func:`expose_to_kernel_user`, for root inside the worker's namespace only.
-    """
-    hidden = []
-    for p in paths:
-        p = Path(p)
-        if p.is_dir():
-            step = ["mount", "-t", "tmpfs", "-o", "mode=0700,size=1m", "tmpfs", str(p)]
-        elif p.exists():
-            step = ["mount", "--bind", os.devnull, str(p)]
-        else:
-            continue
-        subprocess.run(step, check=True, capture_output=True)
-        hidden.append(str(p))
-    return hidden

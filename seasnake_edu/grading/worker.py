@@ -1,19 +1,30 @@
 """Grade one submission (runs inside the sandbox; see :mod:`.sandbox`).
 
-``python -m seasnake_edu.grading.worker --bundle DIR --notebook NB --executed OUT ...``
-runs the notebook in a :class:`~.kernel.SubmissionKernel`, then the bundle's
-tests with pytest in this process, with a ``student`` fixture that reaches the
-kernel only through plain values. It prints one line,
-``SEASNAKE-RESULT <json>``, to its stdout (a pipe only the grader holds; the
-kernel's own output goes to a log file) and writes the executed notebook.
+``python -m seasnake_edu.grading.worker --bundle DIR --sha256 HEX --notebook NB --scratch DIR ...``
+
+1. reads the submission (outputs dropped) and copies the grader bundle into its
+   scratch folder, read-only, checked against the hash the batch recorded;
+2. with namespaces (modes ``root`` and ``userns``) mounts a private tmpfs on the
+   scratch folder and builds two jails there (see :mod:`.jail`): the kernel's,
+   with a work area of its own, and the tests', with the bundle; neither holds
+   anything else of the machine, and each jail's ``/tmp`` is its own;
+3. runs the notebook in a :class:`~.kernel.SubmissionKernel` (kernels run as
+   ``--uid`` in their jail, in the submission's cgroups);
+4. runs the tests in a :mod:`.tester` process (as ``--tester-uid`` in its jail)
+   and answers its requests by asking the kernel, so plain values alone pass
+   between the tests and the student's code.
+
+It prints one line, ``SEASNAKE-RESULT <json>``, to its stdout (a pipe only the
+grader holds; the kernel's output goes to a log file and the tests' to a pipe
+of this process). The executed notebook travels in that line.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -24,12 +35,16 @@ RESULT_MARK = "SEASNAKE-RESULT "
 def _parse(argv):
     p = argparse.ArgumentParser(prog="python -m seasnake_edu.grading.worker")
     p.add_argument("--bundle", required=True, type=Path)
+    p.add_argument("--sha256", required=True, help="hash of the bundle (tester.bundle_hash)")
     p.add_argument("--notebook", required=True, type=Path)
-    p.add_argument("--executed", type=Path, default=None)
+    p.add_argument("--scratch", required=True, type=Path, help="an empty folder of the grader's")
+    p.add_argument("--mode", choices=("root", "userns", "none"), default="none")
     p.add_argument("--cell-timeout", type=float, default=60)
     p.add_argument("--total-timeout", type=float, default=600)
     p.add_argument("--memory-mb", type=int, default=2048)
-    p.add_argument("--uid", type=int, default=None)
+    p.add_argument("--uid", type=int, default=None, help="the kernel's user (root mode)")
+    p.add_argument("--tester-uid", type=int, default=None, help="the tests' user (root mode)")
+    p.add_argument("--cgroup-procs", action="append", default=[])
     return p.parse_args(argv)
 
 
@@ -51,100 +66,144 @@ def _read_submission(path: Path):
     return nb
 
 
-def _readable(message: str) -> str:
-    """A test failure as a student should read it: no exception class paths, no pytest echo."""
-    for prefix in ("seasnake_edu.grading.checks.StudentError: ", "AssertionError: "):
-        if message.startswith(prefix):
-            message = message[len(prefix) :]
-    return message.split("\nassert ")[0].strip()[:1000]
+def _copy_bundle(source: Path, dest: Path, sha256: str, group: int | None, jailed: bool):
+    """The worker's own read-only copy of the bundle, checked against the batch's hash."""
+    from . import jail
+    from .tester import BUNDLE_FILES, bundle_hash
+
+    dest.mkdir(mode=0o750)
+    for name in BUNDLE_FILES:
+        fd = os.open(dest / name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o640)
+        with os.fdopen(fd, "wb") as f:
+            f.write((source / name).read_bytes())
+        if group is not None:
+            os.chown(dest / name, 0, group)
+    if group is not None:
+        os.chown(dest, 0, group)
+    if bundle_hash(dest) != sha256:
+        raise RuntimeError("the grader bundle does not match the hash the batch recorded")
+    if jailed:
+        jail.bind(dest, dest)  # read-only from here on, for this worker too
 
 
-def _run_tests(bundle: Path, student):
-    import pytest
+def _prepare(args):
+    """The kernel's placement and the tester's command, per sandbox mode."""
+    from . import jail
+    from .kernel import Placement
 
-    class Collector:
-        """pytest plugin: the ``student`` fixture, and each test's outcome."""
+    scratch = args.scratch
+    jailed = args.mode in ("root", "userns")
+    if jailed:
+        jail.tmpfs(scratch, 0o711, size="64m")
+    tests = scratch / "tests"
+    _copy_bundle(args.bundle, tests, args.sha256, args.tester_uid, jailed)
+    private = scratch / "private"
+    private.mkdir(mode=0o700)
+    tester = [sys.executable, "-m", "seasnake_edu.grading.tester", "--sha256", args.sha256]
+    if not jailed:
+        area = scratch / "area"
+        area.mkdir(mode=0o755)
+        placement = Placement(str(area), str(private), cgroup_procs=tuple(args.cgroup_procs))
+        return placement, tester + ["--bundle", str(tests)], tests
+    kernel_root = jail.build(scratch / "kernel")
+    area = kernel_root / "seasnake"
+    area.mkdir(mode=0o755)
+    jail.tmpfs(area / "home", 0o700, size="1g", uid=args.uid)
+    tester_root = jail.build(scratch / "tester", extra=[(str(tests), "/tests", False)])
+    placement = Placement(
+        area=str(area),
+        private=str(private),
+        jail=str(kernel_root),
+        cgroup_procs=tuple(args.cgroup_procs),
+        drop_capabilities=args.mode == "userns",
+    )
+    tester += ["--bundle", "/tests", "--jail", str(tester_root)]
+    if args.tester_uid is not None:
+        tester += ["--uid", str(args.tester_uid)]
+    return placement, tester, tests
 
-        def __init__(self):
-            self.outcomes = {}
 
-        @pytest.fixture
-        def student(self):
-            return student
+def _tester_env() -> dict:
+    import seasnake_edu
 
-        def pytest_runtest_logreport(self, report):
-            name = report.nodeid.split("::")[-1]
-            if report.when == "call" or (report.when == "setup" and report.outcome != "passed"):
-                message = ""
-                if report.outcome != "passed":
-                    crash = getattr(report.longrepr, "reprcrash", None)
-                    message = crash.message if crash is not None else str(report.longrepr)[-500:]
-                self.outcomes[name] = (report.outcome == "passed", _readable(message))
+    return {
+        "PATH": os.environ.get("PATH", "/usr/bin:/bin"),
+        "PYTHONPATH": str(Path(seasnake_edu.__file__).resolve().parents[1]),
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "HOME": "/tmp",
+        "TMPDIR": "/tmp",
+        "MPLCONFIGDIR": "/tmp/.matplotlib",
+        "MPLBACKEND": "Agg",
+        "LANG": "C.UTF-8",
+        "PYTHONHASHSEED": "0",
+    }
 
-        def pytest_collectreport(self, report):
-            if report.outcome == "failed":
-                self.outcomes["<collection>"] = (False, str(report.longrepr)[-2000:])
 
-    sys.dont_write_bytecode = True
-    collector = Collector()
-    args = [
-        "-q",
-        "-p",
-        "no:cacheprovider",
-        "--noconftest",
-        "-c",
-        str(bundle / "pytest.ini"),
-        "--rootdir",
-        str(bundle),
-        "-W",
-        "ignore",
-        str(bundle / "tests.py"),
-    ]
-    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-        pytest.main(args, plugins=[collector])
-    return collector.outcomes
+def _serve_tests(kernel, command, log_path: Path) -> tuple[dict, str]:
+    """Run the tester; answer its requests through ``kernel``. Returns (outcomes, log tail)."""
+    from .checks import StudentError
+
+    with open(log_path, "wb") as log:
+        proc = subprocess.Popen(
+            command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=log,
+            env=_tester_env(),
+            cwd="/",
+        )
+        outcomes = {}
+        try:
+            for line in proc.stdout:
+                message = json.loads(line)
+                if "outcomes" in message:
+                    outcomes = {k: tuple(v) for k, v in message["outcomes"].items()}
+                    break
+                request = message.get("request")
+                if not isinstance(request, dict) or request.get("kind") not in ("call", "eval"):
+                    answer = {"error": f"the tests sent a malformed request: {request!r:.200}"}
+                else:
+                    try:
+                        answer = {"value": kernel.request(request, str(message.get("what")))}
+                    except StudentError as err:
+                        answer = {"error": str(err)}
+                proc.stdin.write((json.dumps(answer, allow_nan=True) + "\n").encode())
+                proc.stdin.flush()
+        except (BrokenPipeError, ValueError):
+            pass
+        finally:
+            proc.stdin.close()
+            proc.stdout.close()
+            proc.wait()
+    tail = log_path.read_bytes()[-1500:].decode("utf-8", "replace").strip()
+    return outcomes, tail
 
 
 def grade(args) -> dict:
-    """Grade one submission; returns the result record (see :mod:`.report`)."""
-    from .kernel import KernelStudent, Limits, SubmissionKernel
-    from .sandbox import expose_to_kernel_user, hide, private_paths_of
+    """Grade one submission; returns the result record."""
+    import nbformat
+
+    from .kernel import Limits, SubmissionKernel
 
     t0 = time.monotonic()
-    spec = json.loads((args.bundle / "grader.json").read_text())
     notes = []
-    uid = args.uid
-    if uid is not None:
-        import seasnake_edu
-
-        root = Path(seasnake_edu.__file__).resolve().parents[1]
-        try:
-            expose_to_kernel_user([sys.base_prefix, sys.prefix, root])
-        except Exception as err:
-            uid = None
-            notes.append(
-                f"kernel ran as the grading user: could not expose the interpreter ({err})"
-            )
-        try:
-            hide(private_paths_of(root))
-        except Exception as err:
-            notes.append(f"could not hide the lab masters from the kernel ({err})")
-    result = {"lab": spec["lab"], "status": "graded", "notes": notes, "cells": [], "tests": {}}
     try:
         nb = _read_submission(args.notebook)
     except ValueError as err:
-        result.update(status="failed", reason=str(err))
-        return result
+        return {"status": "failed", "reason": str(err), "notes": notes}
+    placement, tester, tests = _prepare(args)
+    spec = json.loads((tests / "grader.json").read_text())
+    result = {"lab": spec["lab"], "status": "graded", "notes": notes, "cells": [], "tests": {}}
     limits = Limits(
         cell_timeout=args.cell_timeout,
         total_timeout=args.total_timeout,
         memory_mb=args.memory_mb,
-        uid=uid,
+        uid=args.uid,
     )
-    with SubmissionKernel(nb, limits) as kernel:
+    with SubmissionKernel(nb, limits, placement) as kernel:
         records = kernel.run_cells()
         kernel.start_tests()
-        outcomes = _run_tests(args.bundle, KernelStudent(kernel))
+        outcomes, tester_log = _serve_tests(kernel, tester, args.scratch / "private" / "tests.log")
         result["restarts"] = kernel.restarts
     result["cells"] = [
         {"cell": r.index, "status": r.status, "detail": r.detail, "seconds": round(r.seconds, 2)}
@@ -158,7 +217,8 @@ def grade(args) -> dict:
         return result
     missing = [t["name"] for t in spec["tests"] if t["name"] not in outcomes]
     if missing:
-        result.update(status="failed", reason=f"grader error: tests did not run: {missing}")
+        reason = f"grader error: tests did not run: {missing}"
+        result.update(status="failed", reason=reason + (f" ({tester_log})" if tester_log else ""))
         return result
     result["tests"] = {name: {"passed": ok, "message": msg} for name, (ok, msg) in outcomes.items()}
     if not records:
@@ -166,12 +226,9 @@ def grade(args) -> dict:
     for r in records:
         if r.status != "ok":
             notes.append(f"cell {r.index}: {r.status}" + (f" ({r.detail})" if r.detail else ""))
-    if args.executed is not None:
-        import nbformat
-
-        for r in records:
-            nb.cells[r.index].metadata["grading"] = {"status": r.status, "detail": r.detail}
-        nbformat.write(nb, str(args.executed))
+    for r in records:
+        nb.cells[r.index].metadata["grading"] = {"status": r.status, "detail": r.detail}
+    result["executed"] = nbformat.writes(nb)
     result["seconds"] = round(time.monotonic() - t0, 2)
     return result
 
