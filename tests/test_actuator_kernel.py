@@ -8,13 +8,12 @@ temperatures.
 
 from __future__ import annotations
 
+import numba  # noqa: F401  (a dependency: without it these tests fail, they do not skip)
 import numpy as np
 import pytest
 
 import seasnake_edu.sim as hebi
 from seasnake_edu.actuator import ActuatorBank, kernel
-
-pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba is not installed")
 
 N = 5
 

@@ -221,7 +221,8 @@ def test_least_squares_from_noisy_synthetic_data():
 
 
 def test_online_estimator_equals_filterpy_kalman_filter_and_converges():
-    filterpy = pytest.importorskip("filterpy.kalman")
+    import filterpy.kalman as filterpy
+
     rng = np.random.default_rng(2)
     est = OnlineSpringEstimator(k0=8.0, var0=16.0, torque_noise=0.1, process_noise=1e-6,
                                 min_deflection=0.0)  # fmt: skip
@@ -242,7 +243,8 @@ def test_online_estimator_equals_filterpy_kalman_filter_and_converges():
 
 def test_online_estimator_equals_filterpy_unscented_filter():
     """Ford et al. run a UKF over k; with z = k d linear in k it gives the same estimate."""
-    kalman = pytest.importorskip("filterpy.kalman")
+    from filterpy import kalman
+
     rng = np.random.default_rng(5)
     est = OnlineSpringEstimator(k0=9.0, var0=9.0, torque_noise=0.2, process_noise=1e-6,
                                 min_deflection=0.0)  # fmt: skip
@@ -399,7 +401,8 @@ def test_direct_pwm_and_off():
 
 
 def test_bank_accepts_a_hebi_py_command():
-    hebi = pytest.importorskip("hebi")
+    import hebi
+
     bank = ActuatorBank(2, noise=False)
     cmd = hebi.GroupCommand(2)
     cmd.position = [0.2, -0.2]
@@ -417,12 +420,16 @@ def test_bank_accepts_a_hebi_py_command():
 
 
 def test_hebi_py_commands_with_unset_fields_leave_them_alone():
-    hebi = pytest.importorskip("hebi")
+    import hebi
+
     from seasnake_edu.sim.hebi_fields import hebi_field_mask
 
+    # The [dev] extra's hebi-py (2.15) exposes which fields are set: a None here means the
+    # private interface changed and the fallback (reading values) would be tested instead.
     probe = hebi.GroupCommand(2)
-    if hebi_field_mask(probe, "position") is None:
-        pytest.skip("this hebi-py does not expose which fields are set")
+    probe.velocity = [0.5, -0.5]
+    np.testing.assert_array_equal(hebi_field_mask(probe, "position"), [False, False])
+    np.testing.assert_array_equal(hebi_field_mask(probe, "velocity"), [True, True])
     bank = ActuatorBank(2, noise=False)
     move = hebi.GroupCommand(2)
     move.velocity = [0.5, -0.5]  # position unset: reads 0.0 in hebi-py, but is not a target

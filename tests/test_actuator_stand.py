@@ -92,7 +92,8 @@ def test_command_lifetime_lets_the_pendulum_fall():
 
 
 def test_hebi_py_command_drives_the_stand():
-    hebi = pytest.importorskip("hebi")
+    import hebi
+
     stand = TestStand("free")
     cmd = hebi.GroupCommand(1)
     cmd.position = -0.4

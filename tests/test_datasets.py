@@ -93,10 +93,16 @@ def test_save_and_load_round_trip(tmp_path):
 
 
 @pytest.fixture(scope="module")
-def sim_trial(tmp_path_factory):
-    import os
+def trial_cache(tmp_path_factory):
+    """An empty trial cache for this module's recordings ($SEASNAKE_EDU_CACHE, restored after)."""
+    path = tmp_path_factory.mktemp("trials")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SEASNAKE_EDU_CACHE", str(path))
+        yield path
 
-    os.environ["SEASNAKE_EDU_CACHE"] = str(tmp_path_factory.mktemp("trials"))
+
+@pytest.fixture(scope="module")
+def sim_trial(trial_cache):
     return mocap_trial("sidewinding", seed=2, duration=3.0)
 
 
@@ -108,15 +114,58 @@ def test_mocap_trial_from_the_simulator(sim_trial):
     # The encoders read the true joint angles (plus the sensor's small error).
     err = np.nanmedian(np.abs(sim_trial.position - sim_trial.true_joint_angles))
     assert err < 0.02
-    # Cached: the second call reads the file and gives the same data.
+
+
+def test_a_cached_trial_is_read_back_and_a_changed_simulator_records_again(
+    sim_trial, trial_cache, monkeypatch
+):
+    from seasnake_edu.datasets import recording
+
+    (cached,) = trial_cache.glob("*.npz")  # the first call recorded into the empty cache
+    fingerprint = recording.simulator_fingerprint()
+    assert cached.name.endswith(f"_{fingerprint}.npz")
+    stamp = cached.stat().st_mtime_ns
+
+    def no_recording(*args, **kwargs):
+        raise AssertionError("recorded again although the trial is cached")
+
+    monkeypatch.setattr(recording, "record_trial", no_recording)
     again = mocap_trial("sidewinding", seed=2, duration=3.0)
-    np.testing.assert_array_equal(np.nan_to_num(again.gyro), np.nan_to_num(sim_trial.gyro))
+    for f in FIELDS:  # (NaN where a packet was lost compares equal)
+        np.testing.assert_array_equal(getattr(again, f), getattr(sim_trial, f))
+    assert again.info == sim_trial.info
+
+    # Another simulated robot (its fingerprint changed): recorded again, into its own file.
+    calls = []
+
+    def stand_in(name, seed=0, duration=60.0, dt=0.02):
+        calls.append((name, seed, duration, dt))
+        return synthetic_trial("sidewind_left", seed=seed, duration=duration, dt=dt)
+
+    monkeypatch.setattr(recording, "record_trial", stand_in)
+    monkeypatch.setattr(recording, "simulator_fingerprint", lambda: "0123456789ab")
+    other = mocap_trial("sidewinding", seed=2, duration=3.0)
+    assert calls == [("sidewinding", 2, 3.0, 0.02)]
+    assert other.name == "sidewind_left"
+    new = trial_cache / cached.name.replace(fingerprint, "0123456789ab")
+    assert sorted(trial_cache.glob("*.npz")) == sorted([cached, new])
+    assert cached.stat().st_mtime_ns == stamp, "the other simulator's trial is left alone"
+    # ...and read back from there the next time; refresh=True records once more.
+    assert mocap_trial("sidewinding", seed=2, duration=3.0).name == "sidewind_left"
+    assert len(calls) == 1
+    mocap_trial("sidewinding", seed=2, duration=3.0, refresh=True)
+    assert len(calls) == 2
 
 
 def test_the_estimator_runs_on_simulator_trials(sim_trial):
     run = run_estimator(sim_trial)
     assert np.all(np.isfinite(run.error_series))
     # Roll and pitch of the head from the simulator's IMUs, against its motion capture.
-    assert run.errors[0] < 20 and run.errors[1] < 20, run.errors
+    # Measured (seed 2): mean roll 13.7°, pitch 6.2° over the whole trial, most of it in the
+    # first 0.5 s (roll starts ~110° off and converges in ~0.5 s); after 1 s: roll 2.6°,
+    # pitch 3.3°. Bounds about 1.5x those (whole trial) and 1.75x (converged).
+    assert run.errors[0] < 20 and run.errors[1] < 10, run.errors
+    converged = run.error_series[round(1.0 / sim_trial.dt) :].mean(axis=0)
+    assert converged[0] < 4.5 and converged[1] < 6.0, converged
     q0 = quaternion.euler_zyx(sim_trial.true_head_orientation[0])
     assert np.all(np.isfinite(q0))

@@ -1,14 +1,13 @@
 """The compiled measurement and process models against the numpy reference, and the analytic
 process Jacobian against finite differences."""
 
+import numba  # noqa: F401  (a dependency: without it these tests fail, they do not skip)
 import numpy as np
 import pytest
 
 from seasnake_edu.datasets import synthetic_trial
 from seasnake_edu.estimation import BODY_FRAMES, SnakeEstimator, SnakeModel, kernel, quaternion
 from seasnake_edu.estimation.chain import chain_frames, virtual_chassis_fast
-
-pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba is not installed")
 
 N = 16
 

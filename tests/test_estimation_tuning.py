@@ -58,14 +58,85 @@ def test_fit_noise_gives_finite_positive_settings(recording):
     noise = fit_noise([recording])
     values = np.array([float(v) for v in vars(noise).values()])
     assert np.all(np.isfinite(values)) and np.all(values >= 0), noise
-    # The accelerometer's variance model σ² + g|ω| reproduces the mean squared residual.
+
+
+def _rms_se(sigma, n):
+    """Standard error of the root mean square of n samples of N(0, σ²): σ / √(2n)."""
+    return sigma / np.sqrt(2 * n)
+
+
+def test_fit_noise_recovers_synthetic_noise_of_known_size(recording):
+    # Readings made of the measurement model at the true states plus seeded noise of known
+    # size: the encoders' and gyros' σ, and the accelerometers' σ² + g·|gyro|, must come back
+    # within 4 standard errors of the sample (computed from the known noise and the samples).
+    from dataclasses import replace
+
+    from seasnake_edu.estimation.snake_model import SnakeModel
+
     trial, log = recording
+    X, Rb = true_states(log, trial.dt)  # the states fit_noise evaluates the model at
+    T, N = trial.position.shape
+    model = SnakeModel(N, compiled=False)
+    Z = np.empty((T, model.dim_z))
+    for k in range(T):
+        model.previous_body = Rb[k]
+        Z[k] = model.hx(X[k])
+    zs = model.z_slices
+    enc_std, gyro_std, acc_std, gain = 0.002, 0.05, 1.0, 0.2
+    rng = np.random.default_rng(7)
+    recordings = []
+    for _ in range(3):  # three noise draws on the same states: three recordings
+        gyro = Z[:, zs["gyro"]].reshape(T, N, 3) + gyro_std * rng.standard_normal((T, N, 3))
+        sd = np.sqrt(acc_std**2 + gain * np.linalg.norm(gyro, axis=-1))
+        acc = Z[:, zs["acc"]].reshape(T, N, 3) + sd[..., None] * rng.standard_normal((T, N, 3))
+        pos = Z[:, zs["enc"]] + enc_std * rng.standard_normal((T, N))
+        pos[np.isnan(trial.position)] = np.nan  # the trial's lost packets stay lost
+        acc[np.isnan(trial.accelerometer)] = np.nan
+        gyro[np.isnan(trial.gyro)] = np.nan
+        recordings.append((replace(trial, position=pos, accelerometer=acc, gyro=gyro), log))
+    noise = fit_noise(recordings)  # edge=2 samples left out at each end
+
+    keep = slice(2, T - 2)
+    n_enc = sum(int(np.isfinite(t.position[keep]).sum()) for t, _ in recordings)
+    n_gyro = sum(int(np.isfinite(t.gyro[keep]).sum()) for t, _ in recordings)
+    assert abs(noise.encoder_std - enc_std) < 4 * _rms_se(enc_std, n_enc), noise.encoder_std
+    assert abs(noise.gyro_std - gyro_std) < 4 * _rms_se(gyro_std, n_gyro), noise.gyro_std
+    # σ² and g: least squares of e² = mean of 3 squared N(0, v) draws (variance 2v²/3) on
+    # [1, |gyro|]; their covariance is the sandwich (AᵀA)⁻¹ Aᵀ diag(2v²/3) A (AᵀA)⁻¹.
+    g = []
+    for t, _ in recordings:
+        ok = np.all(np.isfinite(t.accelerometer[keep]), -1) & np.all(np.isfinite(t.gyro[keep]), -1)
+        g.append(np.linalg.norm(t.gyro[keep], axis=-1)[ok])
+    g = np.concatenate(g)
+    A = np.column_stack([np.ones_like(g), g])
+    v = acc_std**2 + gain * g
+    bread = np.linalg.inv(A.T @ A)
+    se_var0, se_gain = np.sqrt(np.diag(bread @ (A.T * (2 * v**2 / 3)) @ A @ bread))
+    assert abs(noise.accelerometer_std**2 - acc_std**2) < 4 * se_var0, noise.accelerometer_std
+    assert abs(noise.accelerometer_gyro_gain - gain) < 4 * se_gain, noise.accelerometer_gyro_gain
+
+
+def test_fitted_noise_predicts_a_held_out_trial(recording):
+    # Fitted on one seeded trial, the noise must describe another (same gait, other seed: other
+    # sensor noise, biases and lost packets). Measured: accelerometer model/observed mean
+    # squared residual 1.22 (seed 22; 1.11 on seed 23), gyro rms ratio 1.002 (1.007), encoder
+    # 0.984 (1.004); the bounds are about 1.5-2x those deviations.
+    noise = fit_noise([recording])
+    log = []
+    trial = record_trial("sidewinding", seed=22, duration=3.0, truth_log=log)
     r = measurement_residuals(trial, log)
-    e2 = np.mean(r["accelerometer"][2:-2] ** 2, axis=-1)  # NaN where a reading is lost
-    g = r["gyro_norm"][2:-2]
-    ok = np.isfinite(e2) & np.all(np.isfinite(trial.gyro[2:-2]), axis=-1)
+    keep = slice(2, trial.n_steps - 2)
+    e2 = np.mean(r["accelerometer"][keep] ** 2, axis=-1)  # NaN where a reading is lost
+    g = r["gyro_norm"][keep]
+    ok = np.isfinite(e2) & np.all(np.isfinite(trial.gyro[keep]), axis=-1)
     model_var = noise.accelerometer_std**2 + noise.accelerometer_gyro_gain * g[ok]
-    assert abs(model_var.mean() / e2[ok].mean() - 1) < 0.05
+    acc_ratio = model_var.mean() / e2[ok].mean()
+    gyro_ratio = np.sqrt(np.nanmean(r["gyro"][keep] ** 2)) / noise.gyro_std
+    enc_ratio = np.sqrt(np.nanmean(r["encoder"][keep] ** 2)) / noise.encoder_std
+    msg = f"accelerometer {acc_ratio:.3f}, gyro {gyro_ratio:.4f}, encoder {enc_ratio:.4f}"
+    assert abs(acc_ratio - 1) < 0.4, msg
+    assert abs(gyro_ratio - 1) < 0.015, msg
+    assert abs(enc_ratio - 1) < 0.03, msg
 
 
 def test_too_few_samples_is_an_error(recording):

@@ -66,7 +66,8 @@ def test_missing_modules_give_none_after_the_timeout(robot):
 
 # ---------------------------------------------------------------- feedback
 def test_feedback_fields_match_hebi_py_in_name_dtype_and_shape(group):
-    real = pytest.importorskip("hebi")
+    import hebi as real
+
     ours = group.get_next_feedback()
     theirs = real.GroupFeedback(group.size)
     fields = [
@@ -195,7 +196,8 @@ def test_commands_expire_after_the_lifetime_and_the_joints_go_limp(robot, group)
 
 
 def test_a_real_hebi_group_command_is_accepted(robot, group):
-    real = pytest.importorskip("hebi")
+    import hebi as real
+
     cmd = real.GroupCommand(group.size)
     cmd.position = [0.3] * group.size
     for _ in range(150):
@@ -295,7 +297,8 @@ def test_truth_virtual_chassis_follows_the_body():
 
 
 def test_a_real_hebi_command_drives_a_group_of_some_modules(robot):
-    real = pytest.importorskip("hebi")
+    import hebi as real
+
     group = hebi.Lookup().get_group_from_names("SEA-Snake", ["SA05", "SA02"])
     cmd = real.GroupCommand(2)
     cmd.position = [0.4, -0.3]

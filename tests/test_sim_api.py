@@ -2,13 +2,12 @@
 
 import math
 
+import hebi
 import numpy as np
 import pytest
 
 import seasnake_edu.sim as sim
 from seasnake_edu.sim.command import COMMAND_FIELDS
-
-hebi = pytest.importorskip("hebi")
 
 
 def _array_fields(obj):

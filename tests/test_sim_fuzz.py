@@ -78,10 +78,13 @@ def test_fuzzed_command_streams_never_crash_nor_put_nan_in_the_state():
 
 
 def test_strategy_3_with_the_default_gains_never_blows_up_the_physics():
-    """Switching strategy without retuning shakes the springs hard; the state stays finite."""
+    """Switching strategy without retuning shakes the springs hard, yet the integration never
+    diverges: no divergence rollback (``robot.trips``, its RuntimeWarning, the modules tripped
+    to limp) hides a blow-up, and the state stays finite and below the divergence speed."""
     import warnings
 
     from seasnake_edu import gaits
+    from seasnake_edu.sim.robot import MAX_SPEED
 
     robot = hebi.start(n_modules=16, seed=0)
     group = hebi.Lookup().get_group_from_family("*")
@@ -92,8 +95,8 @@ def test_strategy_3_with_the_default_gains_never_blows_up_the_physics():
     cmd = hebi.GroupCommand(16)
     times = []
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # a trip is allowed here
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             for k in range(300):
                 t = k / 100
                 cmd.position = gait.angles(t, 16) * min(t, 1.0)
@@ -102,7 +105,12 @@ def test_strategy_3_with_the_default_gains_never_blows_up_the_physics():
                 fbk = group.get_next_feedback()
                 times.append(fbk.hardware_receive_time[0])
                 assert np.isfinite(robot.data.qpos).all() and np.isfinite(robot.data.qvel).all()
-                assert np.abs(robot.data.qvel).max() <= 200.0
+                assert np.abs(robot.data.qvel).max() < MAX_SPEED
+        np.testing.assert_array_equal(robot.bank.strategy, 3)
+        diverged = [str(w.message) for w in caught if "diverged" in str(w.message)]
+        assert not diverged and robot.trips == [], (diverged, robot.trips)
+        assert robot.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number == 0
+        assert robot.bank.driven.all(), "no module was tripped to limp"
         assert np.all(np.diff(times) > 0), "simulated time never jumps back"
     finally:
         robot.close()

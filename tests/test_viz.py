@@ -85,15 +85,44 @@ def test_shapes_rejects_non_positive_times(tmp_path, flag, capsys):
 
 @pytest.fixture
 def animated():
-    from seasnake_edu.description.transforms import rot_z, trans
+    from seasnake_edu.description.transforms import rot_x, rot_z, trans
 
     robot = snake(3)
     n_links = len(robot.links)
     times = np.linspace(0, 1, 11)
-    frames = np.array([[trans(0.1 * t, 0, 0) @ rot_z(t) for _ in range(n_links)] for t in times])
-    chassis = np.array([trans(0, 0.1 * t, 0) for t in times])
+
+    # Every link its own frame (position and attitude differ per link and per frame), so a
+    # link given another link's motion shows.
+    def pose(t, i):
+        return trans(0.1 * t + 0.2 * i, 0.03 * i, 0.01 * i**2) @ rot_z(t + 0.4 * i) @ rot_x(0.3 * i)
+
+    frames = np.array([[pose(t, i) for i in range(n_links)] for t in times])
+    chassis = np.array([trans(0, 0.1 * t, 0) @ rot_x(-t) for t in times])
     html = animation_html(robot, times, frames, extra={"virtual_chassis": chassis})
     return robot, times, frames, chassis, html
+
+
+def _matrix_from_js_quaternion(q):
+    """Rotation matrix of three.js's quaternion order x, y, z, w."""
+    x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def _track_frames(clip):
+    """(F, 4, 4) poses and the key times (s) of one meshcat animation clip."""
+    tracks = {t["name"]: t["keys"] for t in clip["tracks"]}
+    pos, quat = tracks[".position"], tracks[".quaternion"]
+    assert [k["time"] for k in pos] == [k["time"] for k in quat]
+    poses = np.tile(np.eye(4), (len(pos), 1, 1))
+    poses[:, :3, 3] = [k["value"] for k in pos]
+    poses[:, :3, :3] = [_matrix_from_js_quaternion(k["value"]) for k in quat]
+    return poses, np.array([k["time"] for k in pos]) / clip["fps"]
 
 
 def test_animation_page_is_self_contained(animated):
@@ -112,11 +141,19 @@ def test_animation_holds_every_housing_and_moves_the_links(animated):
     assert geometry["radiusTop"] == pytest.approx(0.0255)
     (anim,) = [c for c in cmds if c["type"] == "set_animation"]
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
-    track = {t["name"]: t for t in clips["/meshcat/robot/SA02"]["tracks"]}[".position"]
-    got = np.array([k["value"] for k in track["keys"]])
-    np.testing.assert_allclose(got, frames[:, 2, :3, 3], atol=1e-12)  # SA02 is link 2
-    track = {t["name"]: t for t in clips["/meshcat/robot_virtual_chassis"]["tracks"]}[".position"]
-    np.testing.assert_allclose([k["value"] for k in track["keys"]], chassis[:, :3, 3], atol=1e-12)
+    assert len(clips) == len(robot.links) + 1  # every link and the chassis triad
+    placed = {
+        c["path"]: np.array(c["matrix"]).reshape(4, 4).T
+        for c in cmds
+        if c["type"] == "set_transform"
+    }
+    for i, link in enumerate(robot.links):  # each link's track carries its own frames
+        poses, key_times = _track_frames(clips[f"/meshcat/robot/{link.name}"])
+        np.testing.assert_allclose(poses, frames[:, i], atol=1e-9, err_msg=link.name)
+        np.testing.assert_allclose(key_times, times, atol=1e-12)
+        np.testing.assert_allclose(placed[f"/meshcat/robot/{link.name}"], frames[0, i], atol=1e-9)
+    poses, _ = _track_frames(clips["/meshcat/robot_virtual_chassis"])
+    np.testing.assert_allclose(poses, chassis, atol=1e-9)
 
 
 def test_animation_refuses_bad_frames():
