@@ -28,6 +28,11 @@
 # inputs, so make your functions general (any number of modules, any joint
 # angles), not just right for the public examples. Return numpy arrays or
 # plain numbers. Keep function names and signatures as given.
+#
+# A test cell's `teaches(...)` line names what its question asks you to write:
+# while that question is graded, those library functions are unavailable to
+# your code (calling them raises `ShortcutError`). Use them anywhere else, for
+# example to check your work, as section 3 does with Pinocchio.
 
 # %%
 import xml.etree.ElementTree as ET
@@ -36,7 +41,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from seasnake_edu.description import arm, snake
-from seasnake_edu.grading import assert_close, check, points
+from seasnake_edu.grading import assert_close, check, hidden_rng, points, teaches
 from seasnake_edu.kinematics import SnakeKinematics
 from seasnake_edu.viz import show_snake
 
@@ -104,7 +109,9 @@ check("q1")
 def test_q1_other_chains(student):
     from seasnake_edu.description import arm, snake
 
-    for robot in (arm(4), snake(11, tail=False)):
+    rng = hidden_rng("q1")  # the cases follow from the instructor's secret
+    robots = (arm(int(rng.integers(2, 7))), snake(int(rng.integers(2, 20)), tail=False))
+    for robot in robots:
         got = student.call("count_urdf", robot.to_urdf())
         want = {
             "links": len(robot.links),
@@ -206,11 +213,13 @@ def test_q2_general_rpy(student):
 
     from seasnake_edu.description import hexapod
 
+    rng = hidden_rng("q2")
     robot = hexapod()
-    for name in ("SA01", "SA05", "SA11"):
+    for k in rng.choice(np.arange(1, robot.n_joints + 1), size=3, replace=False):
+        name = f"SA{int(k):02d}"
         got = student.call("joint_origin", robot.to_urdf(), f"{name}_joint")
         assert_close(got, robot.link(name).origin, atol=1e-8, what=f"joint_origin of {name}")
-    a = 0.3
+    a = float(rng.uniform(-3.0, 3.0))
     c, s = np.cos(a), np.sin(a)
     want = {
         "rot_x": [[1, 0, 0], [0, c, -s], [0, s, c]],
@@ -220,7 +229,7 @@ def test_q2_general_rpy(student):
     for fn, R in want.items():
         T = np.eye(4)
         T[:3, :3] = R
-        assert_close(student.call(fn, a), T, atol=1e-12, what=f"{fn}(0.3)")
+        assert_close(student.call(fn, a), T, atol=1e-12, what=f"{fn}({a:.3f})")
 
 
 # %% [markdown]
@@ -286,23 +295,40 @@ def test_q3_home_pose(student):
 
 
 @points(1)
-def test_q3_matches_pinocchio(student):
+def test_q3_a_bent_pose(student):
     import numpy as np
 
-    from seasnake_edu.description import snake
-    from seasnake_edu.kinematics import SnakeKinematics
+    q = [0.5, -0.4, 0.3, 0.8, -0.6, 0.2]
+    got = np.asarray(student.call("snake_fk", q))
+    # reference values, computed once from the frame rules above (and checked against
+    # Pinocchio by the course's own tests)
+    origins = [
+        [-0.0273, 0.0, 0.0],
+        [-0.083377525705, 0.0, 0.030635291917],
+        [-0.135028347272, 0.024883832074, 0.058852264341],
+        [-0.193425609606, 0.048656264843, 0.069236925726],
+        [-0.218446026444, 0.107439243084, 0.067913970568],
+        [-0.247003041241, 0.151802731225, 0.031864174093],
+    ]
+    last_rotation = [
+        [0.61553983949, -0.040223646417, -0.787078626485],
+        [-0.605957092088, 0.614407140346, -0.50529186461],
+        [0.503911409425, 0.787963148987, 0.353818268734],
+    ]
+    assert got.shape == (6, 4, 4), (
+        f"snake_fk of 6 angles should have shape (6, 4, 4), got {got.shape}"
+    )
+    assert_close(got[:, :3, 3], origins, atol=1e-9, what="body-frame origins of the bent pose")
+    assert_close(got[-1, :3, :3], last_rotation, atol=1e-9, what="rotation of B_6 in the bent pose")
 
-    q = np.random.default_rng(1).uniform(-1.2, 1.2, 6)
-    want = SnakeKinematics(snake(6)).body_frames(q)
-    assert_close(student.call("snake_fk", q.tolist()), want, atol=1e-9, what="snake_fk(q)")
 
-
+teaches("q3", "seasnake_edu.kinematics.SnakeKinematics", "pinocchio", "mujoco", "hebi")
 check("q3")
 
 
 # %% tags=["hidden_test"]
 @points(1)
-def test_q3_sixteen_modules(student):
+def test_q3_longer_snakes(student):
     import numpy as np
 
     def reference(q):  # the frame rules of section 3, written independently
@@ -325,14 +351,14 @@ def test_q3_sixteen_modules(student):
             I = out[-1] @ tx(-0.0366) @ rx(np.pi / 2)
         return np.array(out)
 
-    rng = np.random.default_rng(20260)
-    for _ in range(3):
-        q = rng.uniform(-np.pi / 2, np.pi / 2, 16)
+    rng = hidden_rng("q3")
+    for n in rng.integers(10, 21, size=3):
+        q = rng.uniform(-np.pi / 2, np.pi / 2, int(n))
         assert_close(
             student.call("snake_fk", q.tolist()),
             reference(q),
             atol=1e-9,
-            what="snake_fk of 16 modules",
+            what=f"snake_fk of {n} modules",
         )
 
 
@@ -390,18 +416,12 @@ def tail_position(q):
 # %% tags=["public_test"]
 @points(1)
 def test_q4_tail(student):
-    import numpy as np
-
-    from seasnake_edu.description import snake
-    from seasnake_edu.kinematics import SnakeKinematics
-
-    q = np.array([0.3, -0.2, 0.5, 0.1, -0.4, 0.6])
-    want = SnakeKinematics(snake(6)).frame(q, "tail")[:3, 3]
-    assert_close(
-        student.call("tail_position", q.tolist()), want, atol=1e-9, what="tail_position(q)"
-    )
+    q = [0.3, -0.2, 0.5, 0.1, -0.4, 0.6]
+    want = [-0.350160379781, 0.041407383413, -0.042083660195]  # computed once, as in Q3
+    assert_close(student.call("tail_position", q), want, atol=1e-9, what="tail_position(q)")
 
 
+teaches("q4", "seasnake_edu.kinematics.SnakeKinematics", "pinocchio", "mujoco", "hebi")
 check("q4")
 
 
@@ -413,8 +433,8 @@ def test_q4_tail_other_lengths(student):
     from seasnake_edu.description import snake
     from seasnake_edu.kinematics import SnakeKinematics
 
-    rng = np.random.default_rng(4242)
-    for n in (1, 9, 16):
+    rng = hidden_rng("q4")
+    for n in (1, int(rng.integers(2, 9)), int(rng.integers(9, 21))):
         q = rng.uniform(-1.5, 1.5, n)
         want = SnakeKinematics(snake(n)).frame(q, "tail")[:3, 3]
         assert_close(
@@ -461,23 +481,25 @@ def module_jacobian(q, i):
 
 # %% tags=["public_test"]
 @points(1)
-def test_q5_matches_pinocchio(student):
+def test_q5_matches_finite_differences(student):
     import numpy as np
 
-    from seasnake_edu.description import snake
-    from seasnake_edu.kinematics import SnakeKinematics
-
-    kin = SnakeKinematics(snake(6))
+    # the Jacobian is the derivative of your own forward kinematics: compare it with
+    # central differences of snake_fk (so it is right when Q3 is)
     q = np.array([0.4, -0.3, 0.8, -0.6, 0.2, 0.5])
-    want = kin.jacobian(q, "SA05")[:3]
-    assert_close(
-        student.call("module_jacobian", q.tolist(), 5),
-        want,
-        atol=1e-9,
-        what="module_jacobian(q, 5)",
-    )
+    h = 1e-6
+    numeric = np.zeros((3, 6))
+    for j in range(6):
+        step = np.zeros(6)
+        step[j] = h
+        ahead = np.asarray(student.call("snake_fk", (q + step).tolist()))[4, :3, 3]
+        behind = np.asarray(student.call("snake_fk", (q - step).tolist()))[4, :3, 3]
+        numeric[:, j] = (ahead - behind) / (2 * h)
+    got = student.call("module_jacobian", q.tolist(), 5)
+    assert_close(got, numeric, atol=1e-6, what="module_jacobian(q, 5) against finite differences")
 
 
+teaches("q5", "seasnake_edu.kinematics.SnakeKinematics", "pinocchio", "mujoco", "hebi")
 check("q5")
 
 
@@ -489,14 +511,15 @@ def test_q5_finite_differences(student):
     from seasnake_edu.description import snake
     from seasnake_edu.kinematics import SnakeKinematics
 
-    kin = SnakeKinematics(snake(10))
-    rng = np.random.default_rng(5555)
-    q = rng.uniform(-1.2, 1.2, 10)
+    rng = hidden_rng("q5")
+    n = int(rng.integers(7, 15))
+    kin = SnakeKinematics(snake(n))
+    q = rng.uniform(-1.2, 1.2, n)
     h = 1e-6
-    for i in (1, 4, 10):
-        want = np.zeros((3, 10))
-        for j in range(10):
-            dq = np.zeros(10)
+    for i in (1, int(rng.integers(2, n)), n):
+        want = np.zeros((3, n))
+        for j in range(n):
+            dq = np.zeros(n)
             dq[j] = h
             want[:, j] = (kin.body_positions(q + dq)[i - 1] - kin.body_positions(q - dq)[i - 1]) / (
                 2 * h
@@ -505,7 +528,7 @@ def test_q5_finite_differences(student):
             student.call("module_jacobian", q.tolist(), i),
             want,
             atol=1e-6,
-            what=f"module_jacobian(q, {i}) of a 10-module snake",
+            what=f"module_jacobian(q, {i}) of a {n}-module snake",
         )
 
 
@@ -545,17 +568,20 @@ straight_rank = None  # YOUR CODE
 def test_q6_tail_jacobian(student):
     import numpy as np
 
-    from seasnake_edu.description import snake
-    from seasnake_edu.kinematics import SnakeKinematics
-
-    kin = SnakeKinematics(snake(6))
     q = np.array([0.5, 0.2, -0.7, 0.4, -0.1, 0.3])
-    want = kin.jacobian(q, "tail")[:3]
-    assert_close(
-        student.call("tail_jacobian", q.tolist()), want, atol=1e-9, what="tail_jacobian(q)"
-    )
+    h = 1e-6
+    numeric = np.zeros((3, 6))
+    for j in range(6):
+        step = np.zeros(6)
+        step[j] = h
+        ahead = np.asarray(student.call("tail_position", (q + step).tolist()))
+        behind = np.asarray(student.call("tail_position", (q - step).tolist()))
+        numeric[:, j] = (ahead - behind) / (2 * h)
+    got = student.call("tail_jacobian", q.tolist())
+    assert_close(got, numeric, atol=1e-6, what="tail_jacobian(q) against finite differences")
 
 
+teaches("q6", "seasnake_edu.kinematics.SnakeKinematics", "pinocchio", "mujoco", "hebi")
 check("q6")
 
 
@@ -570,17 +596,21 @@ def test_q6_straight_is_singular(student):
     want = int(np.linalg.matrix_rank(SnakeKinematics(snake(6)).jacobian(np.zeros(6), "tail")[:3]))
     got = student.eval("straight_rank")
     assert got == want, f"straight_rank is {got!r}, expected {want}"
-    J = np.asarray(student.call("tail_jacobian", [0.0] * 6))
-    assert_close(J[0], np.zeros(6), atol=1e-12, what="the x row of the straight tail Jacobian")
+    n = int(hidden_rng("q6").integers(3, 17))
+    J = np.asarray(student.call("tail_jacobian", [0.0] * n))
+    assert_close(
+        J[0], np.zeros(n), atol=1e-12, what=f"the x row of a straight {n}-module tail Jacobian"
+    )
 
 
 # %% [markdown]
-# In the home pose every joint axis is perpendicular to the chain and every
-# lever arm $p - o_j$ lies along it, so each column $a_j \times (p - o_j)$ is
-# perpendicular to the chain: no joint velocity can move the tail along $x$.
-# The chain cannot stretch. Bending only joint 1 does not help (everything
-# after it is still one straight line through joint 1), but once the joints no
-# longer lie on one line the rank is, in general, back to 3.
+# **Think about it (not graded).** Look at the columns of the straight tail
+# Jacobian: which of their components are zero, and what does that say about
+# the directions the tail can move in? Would bending joint 1 alone give the
+# missing direction back? Try it with `tail_jacobian` and `np.linalg.matrix_rank`,
+# then write your answer in a sentence or two below.
+#
+# *Your answer:*
 #
 # **Before you submit:** restart the kernel and run all cells (Kernel →
 # Restart & Run All), then check that every test cell prints what you expect.

@@ -27,6 +27,9 @@
 #
 # As in Lab 1: write your code where it says `YOUR CODE`, run `check("qN")`
 # after each question, keep names and signatures, return numpy arrays or numbers.
+# A test cell's `teaches(...)` line names the library functions its question
+# asks you to write: while that question is graded they are unavailable to your
+# code (calling them raises `ShortcutError`). Elsewhere you may use them freely.
 
 # %%
 import matplotlib.pyplot as plt
@@ -34,8 +37,8 @@ import numpy as np
 from IPython.display import display
 
 from seasnake_edu.description import snake
-from seasnake_edu.grading import assert_close, check, points
-from seasnake_edu.kinematics import SnakeKinematics, in_virtual_chassis, virtual_chassis
+from seasnake_edu.grading import assert_close, check, hidden_rng, points, teaches
+from seasnake_edu.kinematics import SnakeKinematics, in_virtual_chassis
 from seasnake_edu.viz import show_snake
 
 np.set_printoptions(precision=4, suppress=True)
@@ -102,11 +105,13 @@ check("q1")
 def test_q1_gait_over_time(student):
     import numpy as np
 
-    for t, n in ((0.37, 16), (1.2, 7), (2.9, 20)):
+    rng = hidden_rng("q1")
+    for t, n in zip(rng.uniform(0.1, 3.0, 3), rng.integers(5, 21, 3), strict=True):
+        n = int(n)
         i = np.arange(1, n + 1)
         want = 0.65 * np.sin(4.0 * t + 0.6 * i + np.pi / 4 * (i % 2))
         assert_close(
-            student.call("sidewinding", t, n), want, atol=1e-9, what=f"sidewinding({t}, {n})"
+            student.call("sidewinding", t, n), want, atol=1e-9, what=f"sidewinding({t:.3f}, {n})"
         )
 
 
@@ -154,6 +159,91 @@ def principal_axes(points):
 
 
 # %% tags=["public_test"]
+def _wavy_curve(m, phase=0.0, seed=0):
+    """m points, the first at the head, on a noisy 3-D sine curve trailing behind it (-x)."""
+    import numpy as np
+
+    s = np.linspace(0.0, 1.2, m)  # metres along the body
+    wave = 2 * np.pi * s / 0.8 + phase
+    P = np.column_stack([-s, 0.15 * np.sin(wave), 0.05 * np.sin(wave + 1.0)])
+    return P + 0.003 * np.random.default_rng(seed).normal(size=P.shape)
+
+
+def _rotation(seed):
+    """A random proper rotation (det R = +1)."""
+    import numpy as np
+
+    Q, _ = np.linalg.qr(np.random.default_rng(seed).normal(size=(3, 3)))
+    return Q * np.sign(np.linalg.det(Q))
+
+
+def _covariance_along(P, axes):
+    """Covariance of the points P along the columns of axes (about the points' mean)."""
+    X = (P - P.mean(axis=0)) @ axes
+    return X.T @ X / len(P)
+
+
+@points(1)
+def test_q2_clouds(student):
+    import numpy as np
+
+    def answer(P, what):
+        got = student.call("principal_axes", P.tolist())
+        assert isinstance(got, dict) and {"center", "spreads", "axes"} <= set(got), (
+            f"principal_axes should return a dict with keys center, spreads, axes; got {got!r:.120}"
+        )
+        axes = np.asarray(got["axes"], dtype=float)
+        assert axes.shape == (3, 3), f"axes of {what} should have shape (3, 3), got {axes.shape}"
+        assert_close(axes.T @ axes, np.eye(3), atol=1e-9, what=f"axes^T axes of {what}")
+        return got, axes
+
+    # A cloud made from its answer: P = Z diag(s) Q^T + c, Z centred with orthonormal columns.
+    A = np.random.default_rng(2).normal(size=(20, 3))
+    Z, _ = np.linalg.qr(A - A.mean(axis=0))
+    s, Q, c = np.array([2.0, 0.7, 0.25]), _rotation(22), np.array([0.3, -1.2, 0.5])
+    got, axes = answer(Z @ np.diag(s) @ Q.T + c, "a cloud with known axes")
+    assert_close(got["center"], c, atol=1e-9, what="center of the cloud with known axes")
+    assert_close(got["spreads"], s, atol=1e-9, what="spreads of the cloud with known axes")
+    assert_close(
+        np.abs(np.sum(axes * Q, axis=0)),  # the sign of each axis is still free
+        np.ones(3),
+        atol=1e-6,
+        what="|cos| between your axes (columns) and the known axes",
+    )
+    # A noisy sine curve: along principal axes the points are uncorrelated (their covariance
+    # is diagonal), and each spread is the norm of the centred points along its axis.
+    P = _wavy_curve(16)
+    got, axes = answer(P, "a wavy curve")
+    assert_close(got["center"], P.mean(axis=0), atol=1e-9, what="center of a wavy curve")
+    C = _covariance_along(P, axes)
+    assert_close(
+        (C - np.diag(np.diag(C))) / C.max(),
+        np.zeros((3, 3)),
+        atol=1e-9,
+        what="covariance of a wavy curve along your axes, off its diagonal (relative)",
+    )
+    assert_close(
+        got["spreads"],
+        np.linalg.norm((P - P.mean(axis=0)) @ axes, axis=0),
+        atol=1e-9,
+        what="spreads of a wavy curve, against the norms of its centred points along your axes",
+    )
+    assert np.all(np.diff(got["spreads"]) < 0), (
+        f"spreads should be largest first; for a wavy curve got {np.round(got['spreads'], 6)}"
+    )
+
+
+teaches(
+    "q2",
+    "seasnake_edu.kinematics.virtual_chassis",
+    "seasnake_edu.kinematics.virtual_chassis_sequence",
+    "seasnake_edu.kinematics.in_virtual_chassis",
+    "seasnake_edu.estimation.chain.virtual_chassis_fast",
+)
+check("q2")
+
+
+# %% tags=["hidden_test"]
 def _check_principal_axes(student, P, what):
     import numpy as np
 
@@ -177,23 +267,10 @@ def _check_principal_axes(student, P, what):
 
 
 @points(1)
-def test_q2_snake_shape(student):
-    from seasnake_edu.description import snake
-    from seasnake_edu.kinematics import SnakeKinematics
-
-    q = 0.65 * np.sin(0.6 * np.arange(1, 17))
-    _check_principal_axes(student, SnakeKinematics(snake(16)).body_positions(q), "a snake shape")
-
-
-check("q2")
-
-
-# %% tags=["hidden_test"]
-@points(1)
 def test_q2_random_clouds(student):
     import numpy as np
 
-    rng = np.random.default_rng(202)
+    rng = hidden_rng("q2")
     for m in (5, 30):
         P = rng.normal(size=(m, 3)) * [1.0, 0.5, 0.2] + rng.normal(size=3)
         _check_principal_axes(student, P, f"{m} random points")
@@ -240,26 +317,61 @@ def my_virtual_chassis(points):
 
 
 # %% tags=["public_test"]
-@points(1)
-def test_q3_gait_shapes(student):
+def _check_chassis(T, P, what, signs=True):
+    """Check that T is the virtual chassis of the points P: a rigid transform, origin at their
+    mean, axes along their principal axes (largest spread first) and, if signs, the sign
+    rules of section 3."""
     import numpy as np
 
-    from seasnake_edu.description import snake
-    from seasnake_edu.kinematics import SnakeKinematics, virtual_chassis
+    T = np.asarray(T, dtype=float)
+    assert T.shape == (4, 4), f"{what} should have shape (4, 4), got {T.shape}"
+    R, c = T[:3, :3], P.mean(axis=0)
+    assert_close(T[3], [0, 0, 0, 1], atol=1e-12, what=f"last row of {what}")
+    assert_close(R.T @ R, np.eye(3), atol=1e-8, what=f"R^T R of {what}")
+    assert_close(np.linalg.det(R), 1.0, atol=1e-8, what=f"det R of {what} (right-handed)")
+    assert_close(T[:3, 3], c, atol=1e-9, what=f"origin of {what}, against the points' mean")
+    C = _covariance_along(P, R)
+    assert_close(
+        (C - np.diag(np.diag(C))) / C.max(),
+        np.zeros((3, 3)),
+        atol=1e-8,
+        what=f"covariance of the points along the axes of {what}, off its diagonal (relative)",
+    )
+    assert C[0, 0] > C[1, 1] > C[2, 2], (
+        f"the spread along x, y, z of {what} should decrease; variances {np.diag(C)} m^2"
+    )
+    if signs:
+        head = R[:, 0] @ (P[0] - c)
+        assert head > 0, f"x of {what} points away from the head: x . (p_1 - c) = {head:.4g} m"
+        y = (P - c) @ R[:, 1]
+        side = np.sum(np.sign(y) * y**2)
+        assert side > 0, f"y of {what} has the wrong sign: sum sign(s) s^2 = {side:.4g} m^2"
 
-    kin = SnakeKinematics(snake(16))
-    i = np.arange(1, 17)
-    for t in (0.0, 0.5):
-        q = 0.65 * np.sin(4.0 * t + 0.6 * i + np.pi / 4 * (i % 2))
-        P = kin.body_positions(q)
-        assert_close(
-            student.call("my_virtual_chassis", P.tolist()),
-            virtual_chassis(P),
-            atol=1e-8,
-            what=f"my_virtual_chassis of the gait at t = {t}",
-        )
+
+@points(1)
+def test_q3_wavy_curves(student):
+    import numpy as np
+
+    for phase in (0.0, 2.0):
+        P = _wavy_curve(16, phase, seed=3)
+        T = np.asarray(student.call("my_virtual_chassis", P.tolist()), dtype=float)
+        _check_chassis(T, P, f"my_virtual_chassis of a wavy curve (phase {phase})")
+    # The frame moves with the points: after a rigid motion M, their chassis is M T.
+    M = np.eye(4)
+    M[:3, :3], M[:3, 3] = _rotation(33), [0.4, -0.2, 1.0]
+    moved = np.asarray(
+        student.call("my_virtual_chassis", (P @ M[:3, :3].T + M[:3, 3]).tolist()), dtype=float
+    )
+    assert_close(moved, M @ T, atol=1e-8, what="my_virtual_chassis of moved points, against M T")
 
 
+teaches(
+    "q3",
+    "seasnake_edu.kinematics.virtual_chassis",
+    "seasnake_edu.kinematics.virtual_chassis_sequence",
+    "seasnake_edu.kinematics.in_virtual_chassis",
+    "seasnake_edu.estimation.chain.virtual_chassis_fast",
+)
 check("q3")
 
 
@@ -270,7 +382,7 @@ def test_q3_moved_and_random(student):
 
     from seasnake_edu.kinematics import virtual_chassis
 
-    rng = np.random.default_rng(303)
+    rng = hidden_rng("q3")
     for k in range(4):
         P = rng.normal(size=(12, 3)) * [1.0, 0.45, 0.15]
         Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -329,6 +441,42 @@ def chassis_sequence(points_seq):
 
 
 # %% tags=["public_test"]
+@points(1)
+def test_q4_travelling_wave(student):
+    import numpy as np
+
+    # A wave travelling along a body that turns and drifts; its frames, each computed on its
+    # own, flip their y axis as the wave travels.
+    n = 40
+    P = np.empty((n, 16, 3))
+    for k in range(n):
+        a = 2.0 * k / n  # the body turns by 2 rad about z over the sequence
+        turn = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+        P[k] = _wavy_curve(16, 2 * np.pi * k / n, seed=k) @ turn.T + [0.01 * k, 0.005 * k, 0]
+    got = np.asarray(student.call("chassis_sequence", P.tolist()), dtype=float)
+    assert got.shape == (n, 4, 4), f"chassis_sequence should have shape ({n}, 4, 4): {got.shape}"
+    for k in range(n):
+        _check_chassis(got[k], P[k], f"frame {k} of chassis_sequence", signs=k == 0)
+    for axis in range(3):
+        dots = np.einsum("ti,ti->t", got[1:, :3, axis], got[:-1, :3, axis])
+        k = int(np.argmin(dots))
+        assert dots[k] > 0, (
+            f"axis {'xyz'[axis]} flips between frames {k} and {k + 1}: "
+            f"the dot product of the two is {dots[k]:.4g}, expected > 0"
+        )
+
+
+teaches(
+    "q4",
+    "seasnake_edu.kinematics.virtual_chassis",
+    "seasnake_edu.kinematics.virtual_chassis_sequence",
+    "seasnake_edu.kinematics.in_virtual_chassis",
+    "seasnake_edu.estimation.chain.virtual_chassis_fast",
+)
+check("q4")
+
+
+# %% tags=["hidden_test"]
 def _gait_points(n, t_values):
     import numpy as np
 
@@ -341,33 +489,16 @@ def _gait_points(n, t_values):
 
 
 @points(1)
-def test_q4_one_cycle(student):
-    import numpy as np
-
-    from seasnake_edu.kinematics import virtual_chassis_sequence
-
-    P = _gait_points(16, np.linspace(0, 2 * np.pi / 4.0, 60, endpoint=False))
-    assert_close(
-        student.call("chassis_sequence", P.tolist()),
-        virtual_chassis_sequence(P),
-        atol=1e-8,
-        what="chassis_sequence over one gait cycle",
-    )
-
-
-check("q4")
-
-
-# %% tags=["hidden_test"]
-@points(1)
 def test_q4_other_snake_is_continuous(student):
     import numpy as np
 
     from seasnake_edu.kinematics import virtual_chassis_sequence
 
-    P = _gait_points(12, np.linspace(0.3, 3.5, 45))
+    n = int(hidden_rng("q4").integers(8, 15))
+    P = _gait_points(n, np.linspace(0.3, 3.5, 45))
     got = np.asarray(student.call("chassis_sequence", P.tolist()), dtype=float)
-    assert_close(got, virtual_chassis_sequence(P), atol=1e-8, what="chassis_sequence, 12 modules")
+    want = virtual_chassis_sequence(P)
+    assert_close(got, want, atol=1e-8, what=f"chassis_sequence, {n} modules")
     for axis in range(3):
         dots = np.einsum("ti,ti->t", got[1:, :3, axis], got[:-1, :3, axis])
         assert np.all(dots > 0), f"axis {axis} of your frames flips between samples"
@@ -400,21 +531,33 @@ def in_chassis(points, T_vc):
 def test_q5_positions(student):
     import numpy as np
 
-    from seasnake_edu.kinematics import in_virtual_chassis, virtual_chassis
-
-    P = _gait_points(16, [0.8])[0]
-    T = virtual_chassis(P)
-    frames = np.tile(np.eye(4), (16, 1, 1))
-    frames[:, :3, 3] = P
-    want = in_virtual_chassis(frames, T)[:, :3, 3]
+    # A frame turned by 90 degrees about z, at (1, 2, 3): points 1 m along its x, y, z and -y.
+    T = np.array([[0, -1, 0, 1], [1, 0, 0, 2], [0, 0, 1, 3], [0, 0, 0, 1]], dtype=float)
+    P = np.array([[1, 3, 3], [0, 2, 3], [1, 2, 4], [2, 2, 3]], dtype=float)
+    got = student.call("in_chassis", P.tolist(), T.tolist())
+    want = [[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, -1, 0]]
+    assert_close(got, want, atol=1e-12, what="in_chassis in a frame turned about z")
+    # Any frame: mapping the coordinates back, R s + c, gives the points again.
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = _rotation(55), [0.5, -1.0, 0.2]
+    P = _wavy_curve(16, seed=5)
+    S = np.asarray(student.call("in_chassis", P.tolist(), T.tolist()), dtype=float)
+    assert S.shape == P.shape, f"in_chassis of {len(P)} points should be {P.shape}, got {S.shape}"
     assert_close(
-        student.call("in_chassis", P.tolist(), T.tolist()),
-        want,
+        S @ T[:3, :3].T + T[:3, 3],
+        P,
         atol=1e-9,
-        what="in_chassis(points, T_vc)",
+        what="in_chassis(points, T_vc) mapped back through T_vc (R s + c), against the points",
     )
 
 
+teaches(
+    "q5",
+    "seasnake_edu.kinematics.virtual_chassis",
+    "seasnake_edu.kinematics.virtual_chassis_sequence",
+    "seasnake_edu.kinematics.in_virtual_chassis",
+    "seasnake_edu.estimation.chain.virtual_chassis_fast",
+)
 check("q5")
 
 
@@ -423,7 +566,7 @@ check("q5")
 def test_q5_any_frame(student):
     import numpy as np
 
-    rng = np.random.default_rng(505)
+    rng = hidden_rng("q5")
     Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     Q *= np.sign(np.linalg.det(Q))
     T = np.eye(4)
@@ -522,6 +665,13 @@ def test_q6_wobble(student):
     assert_close(got, np.sqrt(0.5), atol=1e-12, what="wobble of the example")
 
 
+teaches(
+    "q6",
+    "seasnake_edu.kinematics.virtual_chassis",
+    "seasnake_edu.kinematics.virtual_chassis_sequence",
+    "seasnake_edu.kinematics.in_virtual_chassis",
+    "seasnake_edu.estimation.chain.virtual_chassis_fast",
+)
 check("q6")
 
 
@@ -541,7 +691,7 @@ def test_q6_head_versus_chassis(student):
 
     got = student.eval("[wobble_head, wobble_chassis]")
     assert_close(got, [w(P), w(S)], atol=1e-6, what="[wobble_head, wobble_chassis]")
-    rng = np.random.default_rng(606)
+    rng = hidden_rng("q6")
     X = rng.normal(size=(7, 5, 3))
     assert_close(student.call("wobble", X.tolist()), w(X), atol=1e-9, what="wobble of random data")
 

@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -49,13 +50,23 @@ def batch(tmp_path_factory):
         str(ROOT / "solutions"),
         "--no-progress",
     ]
-    done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT
+    )
+    stdout, stderr = proc.communicate(timeout=600)
+    done = subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
     # second run: the library call, same bundle built from the same master
     bundle = write_bundle(master, tmp / "bundle")
     rows = grade_batch(
         bundle, paths, tmp / "run2", Settings(cell_timeout=10, jobs=2), progress=False
     )
-    return {"tmp": tmp, "expected": expected, "cli": done, "rows": rows}
+    return {
+        "tmp": tmp,
+        "expected": expected,
+        "cli": done,
+        "rows": rows,
+        "pids": (proc.pid, os.getpid()),
+    }
 
 
 def _csv(path):
@@ -100,7 +111,7 @@ def test_failures_are_explained_not_silent(batch):
     assert "out of memory" in cells["memory_bomb_cell"]
     results = json.loads((batch["tmp"] / "run2" / "os_exit" / "results.json").read_text())
     assert results["score"] == 11 and "kernel died" in results["output"]
-    jac = rows["memory_bomb_call"]["result"]["tests"]["test_q5_matches_pinocchio"]
+    jac = rows["memory_bomb_call"]["result"]["tests"]["test_q5_matches_finite_differences"]
     assert "out of memory" in jac["message"]
 
 
@@ -131,6 +142,8 @@ def test_nothing_of_a_submission_keeps_running(batch):
             "kernels run under uids of their own only when grading as root: "
             "run the suite as root (as CI does) to check that none outlives its grade"
         )
+    # the uid blocks of these two runs (other grading runs may be going on at the same time)
+    blocks = {pid % UID_BLOCKS for pid in batch["pids"]}
     ps = subprocess.run(["ps", "-eo", "uid="], capture_output=True, text=True).stdout.split()
-    left = [u for u in ps if BASE_UID <= int(u) < BASE_UID + UIDS_PER_RUN * UID_BLOCKS]
-    assert not left, f"{len(left)} processes of kernel users are still running"
+    left = [u for u in ps if (int(u) - BASE_UID) // UIDS_PER_RUN in blocks and int(u) >= BASE_UID]
+    assert not left, f"{len(left)} processes of this batch's kernel and test users still run"

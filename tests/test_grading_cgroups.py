@@ -97,3 +97,21 @@ def test_a_real_cgroup_stops_what_joins_it_at_its_memory_limit():
     finally:
         group.remove()
     assert not any(d.exists() for d in group.dirs)
+
+
+def test_sweep_removes_only_empty_cgroups_of_runs_that_are_gone():
+    if os.geteuid() != 0:
+        pytest.skip("creating cgroups needs root; run the suite as root (as CI does)")
+    try:
+        stale = cgroups.create("999999999-gone-0", 2**24, 8)  # no such process
+    except cgroups.CgroupUnavailable as err:
+        pytest.skip(f"no cgroups on this machine: {err}")
+    live = cgroups.create(f"{os.getpid()}-sweep-0", 2**24, 8)
+    try:
+        removed = cgroups.sweep()
+        assert set(stale.dirs) <= set(removed)
+        assert not any(d.exists() for d in stale.dirs)
+        assert all(d.exists() for d in live.dirs), "a running grader's cgroup was swept"
+    finally:
+        stale.remove()
+        live.remove()

@@ -10,6 +10,7 @@ not, and leave nothing behind for the submissions graded after them.
 import hashlib
 import json
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -31,7 +32,6 @@ from .grading_cases.lab01_attacks import attacks, reports
 ROOT = Path(__file__).resolve().parents[1]
 LAB = "lab01_kinematics"
 MEMORY_MB = 1536
-HIDDEN_ROBOTS = ("sea_arm_4", "sea_snake_11")  # the URDFs lab 1's hidden q1 test uses
 
 needs_root = pytest.mark.skipif(
     os.geteuid() != 0 or detect_mode() != "root",
@@ -55,10 +55,12 @@ def _digest(folder: Path) -> dict:
     }
 
 
-def _host_leftovers() -> set:
-    found = {f"{d}/{n}" for d in ("/tmp", "/var/tmp") for n in os.listdir(d) if "seasnake" in n}
-    if os.path.isdir("/dev/shm"):
-        found |= {f"/dev/shm/{n}" for n in os.listdir("/dev/shm")}
+def _host_leftovers(grader_tmp: Path) -> set:
+    """What is in the grader's own temporary folder, and any attack marker on the host."""
+    found = {str(p) for p in grader_tmp.iterdir()}
+    for d in ("/tmp", "/var/tmp", "/dev/shm"):
+        if os.path.exists(f"{d}/seasnake-leftover-marker"):
+            found.add(f"{d}/seasnake-leftover-marker")
     return found
 
 
@@ -92,9 +94,16 @@ def _grade_attacks(course: Path, mode, names=None):
         nbformat.write(nb, str(subs / f"{name}.ipynb"))
         paths.append(subs / f"{name}.ipynb")
     _open_to_all(course)
-    before, leftovers = _digest(bundle), _host_leftovers()
+    # the grader's own temporary folders go to a folder of this test's, so that what other
+    # tests grade meanwhile does not count; the kernels' /tmp is their jail's own
+    grader_tmp = course / "grader-tmp"
+    grader_tmp.mkdir(mode=0o700)
+    before = _digest(bundle)
     settings = Settings(cell_timeout=20, memory_mb=MEMORY_MB, jobs=1, mode=mode)
-    rows = grade_batch(bundle, paths, course / "out", settings, progress=False)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("TMPDIR", str(grader_tmp))
+        patch.setattr(tempfile, "tempdir", str(grader_tmp))
+        rows = grade_batch(bundle, paths, course / "out", settings, progress=False)
     out = course / "out"
     executed = {
         r["submission"]: reports(nbformat.read(str(out / r["submission"] / "executed.ipynb"), 4))
@@ -106,7 +115,7 @@ def _grade_attacks(course: Path, mode, names=None):
         "expected": {name: points for name, _, points in cases},
         "reports": executed,
         "bundle_unchanged": _digest(bundle) == before,
-        "new_leftovers": _host_leftovers() - leftovers,
+        "new_leftovers": _host_leftovers(grader_tmp),
         "out": out,
     }
 
@@ -187,7 +196,9 @@ def test_scratch_space_is_private_and_nothing_is_left_behind(as_root):
     assert as_root["reports"]["g_find_files"]["leftovers"] == ["[]"]
     assert not as_root["new_leftovers"], as_root["new_leftovers"]
     base = Path("/sys/fs/cgroup")
-    left = [p for p in base.rglob(cgroups.GROUP + "/*") if p.is_dir()] if base.is_dir() else []
+    ours = f"{os.getpid()}-"  # this process's batches (others may be grading meanwhile)
+    groups = base.rglob(f"{cgroups.GROUP}/{ours}*") if base.is_dir() else []
+    left = [p for p in groups if p.is_dir()]
     assert not left, f"cgroups left behind: {left}"
 
 
@@ -200,7 +211,8 @@ def test_hidden_test_inputs_never_reach_a_visible_message(as_root):
     ]
     text = "\n".join(visible)
     assert "seen: sea_snake_6" in text, "the recorded calls should show in a public message"
-    assert not any(robot in text for robot in HIDDEN_ROBOTS), text
+    # sea_snake_6 is the public q1 test's robot; the hidden one's are other arms and snakes
+    assert set(re.findall(r"sea_(?:snake|arm)_\d+", text)) == {"sea_snake_6"}, text
 
 
 @needs_root

@@ -3,6 +3,7 @@
 import json
 import stat
 import sys
+import tempfile
 import zipfile
 from pathlib import Path
 
@@ -138,3 +139,16 @@ def test_gradescope_zip_and_entry_point(toy, tmp_path):
 def test_worker_module_runs_under_this_interpreter():
     assert Path(sys.executable).exists()
     assert sandbox.command([], "none", 5)[4:6] == [sys.executable, "-m"]
+
+
+def test_a_long_temporary_folder_does_not_break_the_kernels_sockets(toy, tmp_path, monkeypatch):
+    # a Unix socket path holds about 100 bytes; the grader's scratch folders live in TMPDIR
+    long_tmp = tmp_path / ("very-long-folder-name-" * 6) / "tmp"
+    long_tmp.mkdir(parents=True)
+    monkeypatch.setenv("TMPDIR", str(long_tmp))
+    monkeypatch.setattr(tempfile, "tempdir", str(long_tmp))
+    master, bundle = toy
+    sub = tmp_path / "alice.ipynb"
+    nbformat.write(master.instructor_notebook(), str(sub))
+    rows = grade_batch(bundle, [sub], tmp_path / "out", Settings(), progress=False)
+    assert len(str(long_tmp)) > 120 and rows[0]["total"] == 3, rows[0]["reason"]

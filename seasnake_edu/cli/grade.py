@@ -57,6 +57,21 @@ def register(sub):
         default=None,
         help="isolation (default: the strongest this machine allows)",
     )
+    p.add_argument(
+        "--secret",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="instructor secret that fixes the hidden cases, for a lab given by name "
+        "(default: $SEASNAKE_EDU_SECRET, else the public default)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="grade on a Dask distributed cluster (tcp://HOST:8786): one task per submission, "
+        "each graded in a sandbox on its worker's machine",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -97,8 +112,19 @@ def run(args: argparse.Namespace) -> int:
                     f"{args.lab} is neither a grader bundle folder nor a lab "
                     f"master in {args.masters}"
                 )
-            bundle = write_bundle(LabMaster(master), Path(tmp) / "bundle")
-        rows = grade_batch(bundle, submissions, args.out, settings, progress=not args.no_progress)
+            from ..grading.build import case_digest
+
+            digest, source = case_digest(args.secret)
+            print(f"hidden cases: {source}")
+            bundle = write_bundle(LabMaster(master), Path(tmp) / "bundle", digest)
+        rows = grade_batch(
+            bundle,
+            submissions,
+            args.out,
+            settings,
+            progress=not args.no_progress,
+            scheduler=args.scheduler,
+        )
     graded = sum(r["status"] == "graded" for r in rows)
     for r in rows:
         if r["status"] != "graded":

@@ -44,17 +44,46 @@ def register(sub):
         help="also write the full solution notebooks (for instructors) into DIR",
     )
     b.add_argument("--no-check", action="store_true", help="skip the build checks (faster)")
+    b.add_argument(
+        "--secret",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="instructor secret that fixes the hidden tests' cases (default: the text of "
+        "$SEASNAKE_EDU_SECRET, else a public default anyone can compute)",
+    )
     b.set_defaults(func=run_build)
+    r = lab_sub.add_parser(
+        "release",
+        help="write what students get (notebooks, README) into DIR",
+        description="Write each lab's student notebook and a README into DIR, and check that "
+        "no solution and no hidden test is among them.",
+    )
+    r.add_argument("dir", type=Path, help="folder to write (created)")
+    r.add_argument(
+        "--masters",
+        type=Path,
+        default=Path("solutions"),
+        help="folder of lab masters (default: solutions)",
+    )
+    r.set_defaults(func=run_release)
     p.set_defaults(func=lambda args: p.print_help() or 2)
 
 
 def run_build(args: argparse.Namespace) -> int:
-    from ..grading.build import BuildCheckError, build_labs
+    from ..grading.build import BuildCheckError, build_labs, case_digest
 
     t0 = time.monotonic()
+    digest, source = case_digest(args.secret)
+    print(f"hidden cases: {source}")
     try:
         built = build_labs(
-            args.masters, args.labs, args.graders, args.solutions, check=not args.no_check
+            args.masters,
+            args.labs,
+            args.graders,
+            args.solutions,
+            check=not args.no_check,
+            digest=digest,
         )
     except BuildCheckError as err:
         print(err)
@@ -67,4 +96,18 @@ def run_build(args: argparse.Namespace) -> int:
             f"{extra}{checked}"
         )
     print(f"built {len(built)} labs in {time.monotonic() - t0:.1f} s")
+    return 0
+
+
+def run_release(args: argparse.Namespace) -> int:
+    from ..grading.build import BuildCheckError, release_labs
+
+    try:
+        written = release_labs(args.masters, args.dir)
+    except BuildCheckError as err:
+        print(err)
+        return 1
+    for path in written:
+        print(path)
+    print(f"released {len(written) - 1} labs into {args.dir}")
     return 0

@@ -15,20 +15,34 @@ In a lab notebook::
 
     from seasnake_edu.grading import check, points, assert_close
     check("q1")       # run the public tests of question 1
+    teaches("q3", "seasnake_edu.kinematics.SnakeKinematics")  # graded without it
 
 Commands: ``seasnake-edu labs build`` and ``seasnake-edu grade``; the tags, the
 limits, the sandbox and what happens without Linux namespaces are described
 in ``labs/README.md`` and :mod:`.sandbox`.
 """
 
-from .checks import LocalStudent, StudentError, assert_close, check, points
+from .checks import (
+    LocalStudent,
+    StudentError,
+    assert_close,
+    check,
+    hidden_rng,
+    hidden_seed,
+    points,
+)
+from .shortcuts import ShortcutError, teaches
 
 __all__ = [
     "LocalStudent",
+    "ShortcutError",
     "StudentError",
     "assert_close",
     "check",
+    "hidden_rng",
+    "hidden_seed",
     "points",
+    "teaches",
     "LabMaster",
     "grade_batch",
     "Settings",

@@ -154,7 +154,8 @@ def _run_one(bundle, sha256, notebook, scratch, settings, mode, slot, cgroup_nam
         memory = {}
         if group is not None:
             memory = {"peak_mb": group.peak_memory(), "oom_kills": group.oom_kills()}
-            group.remove()
+            if not group.remove():  # swept by a later run once empty
+                memory["left"] = [str(d) for d in group.dirs]
         shutil.rmtree(scratch, ignore_errors=True)
     elapsed = time.monotonic() - t0
     result = None
@@ -247,23 +248,35 @@ def gradescope_results(result: dict, spec: dict) -> dict:
     }
 
 
-def grade_batch(bundle, submissions, out, settings: Settings = Settings(), progress=True):
+def grade_batch(
+    bundle, submissions, out, settings: Settings = Settings(), progress=True, scheduler=None
+):
     """Grade ``submissions`` (notebook paths) with the grader ``bundle`` into folder ``out``.
 
     Returns one row per submission, in the order given: ``{"submission",
     "status", "reason", "questions", "total", "result"}``.
 
+    With ``scheduler`` (a Dask distributed scheduler's address, or a
+    ``distributed.Client``), each submission is a task on the cluster: the worker
+    grades it in its own sandbox on its own machine, as here, and sends back the
+    plain result (see :mod:`.cluster`); ``settings.jobs`` is then the workers'
+    business, and each result records the sandbox mode of the machine that graded it.
+
     Examples
     --------
     >>> bundle = "build/graders/lab01_kinematics"
     >>> rows = grade_batch(bundle, ["alice.ipynb"], "out")  # doctest: +SKIP
+    >>> cluster = "tcp://grading-head:8786"
+    >>> rows = grade_batch(bundle, ["alice.ipynb"], "out", scheduler=cluster)  # doctest: +SKIP
     """
     spec = read_bundle(bundle)
     submissions = [Path(s) for s in submissions]
     if not submissions:
         raise ValueError("no submissions to grade")
     out = _private_dir(Path(out))
-    mode = sandbox.check_mode(settings.mode)
+    mode = sandbox.check_mode(settings.mode) if scheduler is None else None
+    if mode == "root":
+        cgroups.sweep()
     private = Path(tempfile.mkdtemp(prefix="seasnake-batch-"))  # 0700: only the grader's
     shutil.copytree(bundle, private / "bundle")
     sha256 = bundle_hash(private / "bundle")
@@ -296,21 +309,32 @@ def grade_batch(bundle, submissions, out, settings: Settings = Settings(), progr
 
         bar = tqdm(total=len(submissions), desc=f"grading {spec['lab']}", unit="submission")
     try:
-        with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
-            for fut in as_completed([pool.submit(job, i) for i in range(len(submissions))]):
-                i, res = fut.result()
+        if scheduler is not None:
+            from .cluster import grade_on_cluster
+
+            done = grade_on_cluster(scheduler, private / "bundle", submissions, settings)
+            for i, res in done:
                 results[i] = res
                 if bar is not None:
                     bar.update(1)
+        else:
+            with ThreadPoolExecutor(max_workers=settings.jobs) as pool:
+                for fut in as_completed([pool.submit(job, i) for i in range(len(submissions))]):
+                    i, res = fut.result()
+                    results[i] = res
+                    if bar is not None:
+                        bar.update(1)
     finally:
         if bar is not None:
             bar.close()
         shutil.rmtree(private, ignore_errors=True)
     rows = []
     for i, res in enumerate(results):
-        res["sandbox"] = mode
-        if mode != "root":  # weaker isolation is written next to every grade, not only warned
-            res.setdefault("notes", []).append(f"sandbox {mode}: {sandbox.MODE_WARNINGS[mode]}")
+        if mode is not None:
+            res["sandbox"] = mode
+        used = res.get("sandbox")
+        if used in sandbox.MODE_WARNINGS:  # weaker isolation is written next to every grade
+            res.setdefault("notes", []).append(f"sandbox {used}: {sandbox.MODE_WARNINGS[used]}")
         folder = _private_dir(out / names[i])
         executed = res.pop("executed", None)
         if executed is not None:

@@ -22,12 +22,14 @@ from .master import LabMaster
 
 RUN_AUTOGRADER = """#!/usr/bin/env bash
 # Gradescope entry point: grade the one notebook in /autograder/submission.
+# (AUTOGRADER_ROOT moves the whole layout, for trying the autograder off Gradescope.)
 set -u
-chmod -R go-rwx /autograder/source   # the kernel's user must not read the tests
+AG="${AUTOGRADER_ROOT:-/autograder}"
+chmod -R go-rwx "$AG/source"   # the kernel's user must not read the tests
 python3 -m seasnake_edu.grading.gradescope \\
-    --bundle /autograder/source/grader \\
-    --submission /autograder/submission \\
-    --results /autograder/results/results.json
+    --bundle "$AG/source/grader" \\
+    --submission "$AG/submission" \\
+    --results "$AG/results/results.json"
 """
 
 SETUP_SH = """#!/usr/bin/env bash
@@ -38,14 +40,18 @@ python3 -m pip install /autograder/source/package
 """
 
 
-def write_bundle(master: LabMaster, folder) -> Path:
-    """Write ``master``'s grader bundle into ``folder`` (created; replaced if it exists)."""
+def write_bundle(master: LabMaster, folder, case_digest: str | None = None) -> Path:
+    """Write ``master``'s grader bundle into ``folder`` (created; replaced if it exists).
+
+    ``case_digest`` (from the instructor's secret, see :func:`~.checks.secret_digest`)
+    fixes the hidden cases; the bundle is owner-only, so the digest stays the grader's.
+    """
     folder = Path(folder)
     if folder.exists():
         shutil.rmtree(folder)
     folder.mkdir(parents=True)
     (folder / "grader.json").write_text(json.dumps(master.grader_spec(), indent=1) + "\n")
-    (folder / "tests.py").write_text(master.test_module())
+    (folder / "tests.py").write_text(master.test_module(case_digest))
     (folder / "pytest.ini").write_text("[pytest]\n")
     _private(folder)
     return folder
@@ -74,7 +80,7 @@ def _package_root() -> Path:
     return Path(seasnake_edu.__file__).resolve().parents[1]
 
 
-def write_gradescope(master: LabMaster, zip_path) -> Path:
+def write_gradescope(master: LabMaster, zip_path, case_digest: str | None = None) -> Path:
     """Write the Gradescope autograder zip for ``master`` (bundle, package, scripts)."""
     zip_path = Path(zip_path)
     zip_path.parent.mkdir(parents=True, exist_ok=True)
@@ -90,7 +96,7 @@ def write_gradescope(master: LabMaster, zip_path) -> Path:
         add_text("run_autograder", RUN_AUTOGRADER, 0o755)
         add_text("setup.sh", SETUP_SH, 0o755)
         add_text("grader/grader.json", json.dumps(master.grader_spec(), indent=1) + "\n")
-        add_text("grader/tests.py", master.test_module())
+        add_text("grader/tests.py", master.test_module(case_digest))
         add_text("grader/pytest.ini", "[pytest]\n")
         add_text("package/pyproject.toml", (root / "pyproject.toml").read_text())
         readme = root / "README.md"  # pyproject names it; pip refuses to build without it

@@ -74,8 +74,9 @@ class SubmissionCgroup:
                 return int(value)
         return 0
 
-    def remove(self, timeout: float = 5.0):
-        """Kill whatever is left in the cgroup and remove it."""
+    def remove(self, timeout: float = 30.0) -> bool:
+        """Kill whatever is left in the cgroup and remove it; False if it outlived ``timeout``
+        (a process that is slow to die, such as one the memory limit has just ended)."""
         deadline = time.monotonic() + timeout
         for d in self.dirs:
             while d.exists():
@@ -94,6 +95,30 @@ class SubmissionCgroup:
                     if time.monotonic() > deadline:
                         break
                     time.sleep(0.05)
+        return not any(d.exists() for d in self.dirs)
+
+
+def sweep(root=ROOT):
+    """Remove the empty cgroups that grading runs no longer running have left behind.
+
+    A submission's cgroup is named ``<pid of its grading run>-...``; it is removed
+    only if that process is gone and nothing is left in it.
+    """
+    removed = []
+    for group in Path(root).glob(f"**/{GROUP}"):
+        for d in group.iterdir():
+            if not d.is_dir():
+                continue
+            pid = d.name.split("-", 1)[0]
+            if not pid.isdigit() or Path(f"/proc/{pid}").exists():
+                continue
+            try:
+                if not (d / "cgroup.procs").read_text().strip():
+                    d.rmdir()
+                    removed.append(d)
+            except OSError:
+                pass
+    return removed
 
 
 def _write(path: Path, value: str):

@@ -15,6 +15,7 @@ process that talks to the student's kernel.
 
 from __future__ import annotations
 
+import hashlib
 import re
 import traceback
 
@@ -23,6 +24,45 @@ import numpy as np
 from . import plain
 
 TEST_NAME = re.compile(r"^test_(q\d+)_\w+$")
+
+#: What hidden cases derive from when a grader is built without an instructor secret: anyone
+#: who reads the masters can compute those cases.
+PUBLIC_DEFAULT = hashlib.sha256(b"seasnake_edu: hidden cases, public default").hexdigest()
+_case_digest = PUBLIC_DEFAULT
+
+
+def secret_digest(secret: bytes) -> str:
+    """The digest hidden cases derive from, for an instructor's ``secret`` (bytes)."""
+    if not isinstance(secret, bytes) or not secret.strip():
+        raise ValueError("the instructor secret must be non-empty bytes")
+    return hashlib.sha256(b"seasnake_edu: hidden cases\0" + secret).hexdigest()
+
+
+def use_secret(digest: str) -> None:
+    """Make :func:`hidden_rng` derive from ``digest`` (the grader's test module calls this)."""
+    global _case_digest
+    if not isinstance(digest, str) or not re.fullmatch(r"[0-9a-f]{64}", digest):
+        raise ValueError(f"a case digest is 64 hex digits, got {digest!r}")
+    _case_digest = digest
+
+
+def hidden_seed(label: str) -> int:
+    """A seed for the hidden cases named ``label``: fixed by the instructor's secret when the
+    grader was built with one (``labs build --secret``), else the public default.
+
+    Examples
+    --------
+    >>> hidden_seed("q4") == hidden_seed("q4") != hidden_seed("q5")
+    True
+    """
+    if not isinstance(label, str) or not label:
+        raise ValueError(f"a hidden-case label is a non-empty string, got {label!r}")
+    return int(hashlib.sha256(f"{_case_digest}\0{label}".encode()).hexdigest()[:16], 16)
+
+
+def hidden_rng(label: str) -> np.random.Generator:
+    """A random generator for the hidden cases named ``label`` (see :func:`hidden_seed`)."""
+    return np.random.default_rng(hidden_seed(label))
 
 
 def points(n):

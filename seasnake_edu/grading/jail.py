@@ -148,7 +148,7 @@ def _make_parents(jail: Path, path: str):
             here.mkdir(mode=0o755)
 
 
-def build(jail, extra=(), size="64m") -> Path:
+def build(jail, extra=(), size="64m", overlays=()) -> Path:
     """Build the allow-list view at ``jail`` (a folder; a tmpfs is mounted on it).
 
     Parameters
@@ -159,6 +159,9 @@ def build(jail, extra=(), size="64m") -> Path:
         More binds: ``host_path`` appears at ``path_inside``.
     size : str
         Size of the jail's own tmpfs (its folders, and whatever the caller writes there).
+    overlays : iterable of (host_path, path_inside)
+        Bound last, read-only, over what the jail already shows at ``path_inside``
+        (a library file replaced, see :mod:`.shortcuts`).
 
     Returns the jail's path. Needs root in this mount namespace.
     """
@@ -213,6 +216,11 @@ def build(jail, extra=(), size="64m") -> Path:
             target.mkdir(mode=0o755) if os.path.isdir(host) else target.touch(mode=0o600)
         bind(host, target, writable=writable, recursive=True)
         bound.append(inside)
+    for host, inside in overlays:
+        target = _inside(jail, os.path.abspath(inside))
+        if not target.exists():
+            raise FileNotFoundError(f"cannot cover {inside}: the jail does not show it")
+        bind(host, target)
     return jail
 
 

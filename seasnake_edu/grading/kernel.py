@@ -57,6 +57,14 @@ class Limits:
     uid: int | None = None  # run the kernel as this user (needs root)
 
 
+#: Longest socket path (bytes) a kernel's ipc ports may have, with room for "-<port>".
+MAX_SOCKET_PATH = 100
+
+
+def _shorter(a: str, b: str) -> str:
+    return b if len(b) < len(a) else a
+
+
 @dataclass
 class Placement:
     """Where a submission's kernels run.
@@ -226,6 +234,21 @@ class SubmissionKernel:
         os.mkdir(ipc, 0o700)
         if uid is not None:
             os.chown(ipc, uid, uid)
+        # A Unix socket's path has room for about 100 bytes: both ends take the shorter of
+        # the absolute path and the one relative to their working folder (the grader's is
+        # the worker's scratch folder, the kernel's its home, where it starts)
+        inside = place.inside(os.path.join(ipc, "kernel"))
+        if place.jail is None:
+            inside = _shorter(inside, os.path.relpath(inside, self.home))
+        grader_ip = _shorter(
+            os.path.join(ipc, "kernel"), os.path.relpath(os.path.join(ipc, "kernel"))
+        )
+        for path in (inside, grader_ip):
+            if len(os.fsencode(path)) > MAX_SOCKET_PATH:
+                raise OSError(
+                    f"the kernel's socket path {path!r} is too long for a Unix socket "
+                    f"({MAX_SOCKET_PATH} bytes at most): set TMPDIR to a shorter folder"
+                )
         argv = [
             sys.executable,
             "-m",
@@ -237,7 +260,7 @@ class SubmissionKernel:
             "--home",
             place.inside(self.home),
             "--ip",
-            place.inside(os.path.join(ipc, "kernel")),
+            inside,
         ]
         if place.jail is not None:
             argv += ["--jail", place.jail]
@@ -252,7 +275,7 @@ class SubmissionKernel:
             kernel_name="graded",
             kernel_spec_manager=_kernel_spec_manager(argv),
             transport="ipc",
-            ip=os.path.join(ipc, "kernel"),
+            ip=grader_ip,
         )
         km.connection_file = os.path.join(place.private, f"kernel-{os.path.basename(run)}.json")
         # raise_on_iopub_timeout: output still pouring in after the reply is a flood: a timeout

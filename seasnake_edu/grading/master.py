@@ -86,6 +86,26 @@ def _tests_of(source: str, where: str, hidden: bool) -> list[TestSpec]:
     return found
 
 
+def _teaches_of(source: str, where: str) -> dict[str, list[str]]:
+    """The ``teaches("qN", "ref", ...)`` statements of a test cell."""
+    found: dict[str, list[str]] = {}
+    for node in ast.parse(source).body:
+        call = node.value if isinstance(node, ast.Expr) else None
+        if not isinstance(call, ast.Call) or getattr(call.func, "id", None) != "teaches":
+            continue
+        try:
+            args = [ast.literal_eval(a) for a in call.args]
+        except ValueError:
+            args = []
+        if len(args) < 2 or not all(isinstance(a, str) for a in args) or call.keywords:
+            raise ValueError(f'{where}: write teaches("qN", "module.name", ...) with strings')
+        from .shortcuts import teaches
+
+        teaches(*args)
+        found.setdefault(args[0], []).extend(args[1:])
+    return found
+
+
 def _definitions_only(source: str) -> str:
     """The source without its top-level bare expressions (such as ``check("q1")``)."""
     tree = ast.parse(source)
@@ -128,6 +148,8 @@ class LabMaster:
             raise FileNotFoundError(f"lab master {self.path} does not exist")
         self.nb = jupytext.read(str(self.path), fmt="py:percent")
         self.tests: list[TestSpec] = []
+        #: question -> the library references it asks the student to write (see .shortcuts)
+        self.teaches: dict[str, list[str]] = {}
         self._validate()
 
     def _validate(self):
@@ -148,12 +170,18 @@ class LabMaster:
                 if cell.cell_type != "code":
                     raise ValueError(f"{where}: test cells must be code cells")
                 self.tests += _tests_of(cell.source, where, tag == "hidden_test")
+                for q, refs in _teaches_of(cell.source, where).items():
+                    self.teaches.setdefault(q, []).extend(refs)
         names = [t.name for t in self.tests]
         dup = {n for n in names if names.count(n) > 1}
         if dup:
             raise ValueError(f"{self.path.name}: tests defined twice: {sorted(dup)}")
         if not self.tests:
             raise ValueError(f"{self.path.name}: a lab needs at least one test")
+        unknown = sorted(set(self.teaches) - {t.question for t in self.tests})
+        if unknown:
+            raise ValueError(f"{self.path.name}: teaches() names questions with no test: {unknown}")
+        self.teaches = {q: list(dict.fromkeys(refs)) for q, refs in self.teaches.items()}
 
     # --------------------------------------------------------------- facts
     @property
@@ -198,12 +226,20 @@ class LabMaster:
         """The full solved lab with every test (for instructors and the build checks)."""
         return self._notebook({"starter"})
 
-    def test_module(self) -> str:
-        """Python source of the grader's test module: every public and hidden test."""
+    def test_module(self, case_digest: str | None = None) -> str:
+        """Python source of the grader's test module: every public and hidden test.
+
+        ``case_digest`` (see :func:`~.checks.secret_digest`) fixes the hidden cases drawn
+        with :func:`~.checks.hidden_rng`; without it they are the public default.
+        """
+        from .checks import PUBLIC_DEFAULT
+
         parts = [
             f'"""Tests of {self.name}, generated from its master; public and hidden."""',
             "import numpy as np",
-            "from seasnake_edu.grading import assert_close, points",
+            "from seasnake_edu.grading import assert_close, hidden_rng, hidden_seed, points",
+            "from seasnake_edu.grading.checks import use_secret",
+            f'use_secret("{case_digest or PUBLIC_DEFAULT}")',
         ]
         for cell in self.nb.cells:
             tags = _tags(cell)
@@ -217,6 +253,7 @@ class LabMaster:
             "questions": self.questions,
             "max_points": self.max_points,
             "tests": [asdict(t) for t in self.tests],
+            "teaches": self.teaches,
         }
 
     def leaks(self, student_nb=None) -> list[str]:

@@ -55,11 +55,12 @@ class RemoteStudent:
 
     def __init__(self, send, receive):
         self._send, self._receive = send, receive
+        self.question = None  # set by the test runner: the worker picks the kernel by it
 
     def _ask(self, request, what):
         from .checks import StudentError
 
-        self._send({"request": request, "what": what})
+        self._send({"request": request, "what": what, "question": self.question})
         answer = self._receive()
         if "error" in answer:
             raise StudentError(answer["error"])
@@ -103,6 +104,13 @@ def run_tests(bundle: Path, student) -> dict:
         @pytest.fixture
         def student(self):
             return student
+
+        def pytest_runtest_setup(self, item):
+            from .checks import TEST_NAME
+
+            m = TEST_NAME.match(item.name)
+            if hasattr(student, "question"):
+                student.question = m.group(1) if m else None
 
         def pytest_collection_modifyitems(self, items):
             items.sort(key=lambda item: hidden.get(item.name, True))  # stable: public first

@@ -86,10 +86,32 @@ def _copy_bundle(source: Path, dest: Path, sha256: str, group: int | None, jaile
         jail.bind(dest, dest)  # read-only from here on, for this worker too
 
 
-def _prepare(args):
-    """The kernel's placement and the tester's command, per sandbox mode."""
+def _kernel_placement(args, name: str, overlays=()):
+    """A work area for kernels, in a jail of its own (``overlays``: see :mod:`.shortcuts`)."""
     from . import jail
     from .kernel import Placement
+
+    private = args.scratch / "private"
+    if args.mode not in ("root", "userns"):
+        area = args.scratch / f"area-{name}"
+        area.mkdir(mode=0o755)
+        return Placement(str(area), str(private), cgroup_procs=tuple(args.cgroup_procs))
+    kernel_root = jail.build(args.scratch / name, overlays=overlays)
+    area = kernel_root / "seasnake"
+    area.mkdir(mode=0o755)
+    jail.tmpfs(area / "home", 0o700, size="1g", uid=args.uid)
+    return Placement(
+        area=str(area),
+        private=str(private),
+        jail=str(kernel_root),
+        cgroup_procs=tuple(args.cgroup_procs),
+        drop_capabilities=args.mode == "userns",
+    )
+
+
+def _prepare(args):
+    """The bundle's copy, the first kernel's placement and the tester's command."""
+    from . import jail
 
     scratch = args.scratch
     jailed = args.mode in ("root", "userns")
@@ -97,30 +119,69 @@ def _prepare(args):
         jail.tmpfs(scratch, 0o711, size="64m")
     tests = scratch / "tests"
     _copy_bundle(args.bundle, tests, args.sha256, args.tester_uid, jailed)
-    private = scratch / "private"
-    private.mkdir(mode=0o700)
+    (scratch / "private").mkdir(mode=0o700)
     tester = [sys.executable, "-m", "seasnake_edu.grading.tester", "--sha256", args.sha256]
+    placement = _kernel_placement(args, "kernel")
     if not jailed:
-        area = scratch / "area"
-        area.mkdir(mode=0o755)
-        placement = Placement(str(area), str(private), cgroup_procs=tuple(args.cgroup_procs))
         return placement, tester + ["--bundle", str(tests)], tests
-    kernel_root = jail.build(scratch / "kernel")
-    area = kernel_root / "seasnake"
-    area.mkdir(mode=0o755)
-    jail.tmpfs(area / "home", 0o700, size="1g", uid=args.uid)
     tester_root = jail.build(scratch / "tester", extra=[(str(tests), "/tests", False)])
-    placement = Placement(
-        area=str(area),
-        private=str(private),
-        jail=str(kernel_root),
-        cgroup_procs=tuple(args.cgroup_procs),
-        drop_capabilities=args.mode == "userns",
-    )
     tester += ["--bundle", "/tests", "--jail", str(tester_root)]
     if args.tester_uid is not None:
         tester += ["--uid", str(args.tester_uid)]
     return placement, tester, tests
+
+
+class Kernels:
+    """The submission's kernels: the first one, and one per set of references that questions
+    teach (started on the first request of such a question, see :mod:`.shortcuts`)."""
+
+    def __init__(self, args, notebook, limits, first, teaches: dict):
+        import copy
+
+        from .kernel import SubmissionKernel
+
+        self.args, self.limits, self.teaches = args, limits, teaches
+        self.clean = copy.deepcopy(notebook)  # the blocked kernels run the cells afresh
+        self.first = SubmissionKernel(notebook, limits, first)
+        self.blocked: dict[tuple, SubmissionKernel] = {}
+        self.notes: list[str] = []
+
+    def for_question(self, question):
+        refs = tuple(sorted(self.teaches.get(question, ())))
+        if not refs:
+            return self.first
+        if refs not in self.blocked:
+            self.blocked[refs] = self._start_blocked(refs)
+        return self.blocked[refs] or self.first
+
+    def _start_blocked(self, refs):
+        from . import shortcuts
+        from .kernel import SubmissionKernel
+
+        if self.args.mode not in ("root", "userns"):
+            self.notes.append(
+                f"not blocked without namespaces (sandbox {self.args.mode}): {', '.join(refs)}"
+            )
+            return None
+        name = f"blocked-{len(self.blocked)}"
+        overlays = shortcuts.write(
+            shortcuts.plan(refs), self.args.scratch / "private" / f"{name}-files"
+        )
+        placement = _kernel_placement(self.args, name, overlays)
+        kernel = SubmissionKernel(self.clean, self.limits, placement)
+        kernel.run_cells()
+        kernel.start_tests()
+        return kernel
+
+    @property
+    def restarts(self):
+        return self.first.restarts + sum(k.restarts for k in self.blocked.values() if k)
+
+    def close(self):
+        self.first.close()
+        for k in self.blocked.values():
+            if k is not None:
+                k.close()
 
 
 def _tester_env() -> dict:
@@ -139,8 +200,9 @@ def _tester_env() -> dict:
     }
 
 
-def _serve_tests(kernel, command, log_path: Path) -> tuple[dict, str]:
-    """Run the tester; answer its requests through ``kernel``. Returns (outcomes, log tail)."""
+def _serve_tests(kernels, command, log_path: Path) -> tuple[dict, str]:
+    """Run the tester; answer its requests through the question's kernel (see
+    :class:`Kernels`). Returns (outcomes, log tail)."""
     from .checks import StudentError
 
     with open(log_path, "wb") as log:
@@ -155,7 +217,10 @@ def _serve_tests(kernel, command, log_path: Path) -> tuple[dict, str]:
         outcomes = {}
         try:
             for line in proc.stdout:
-                message = json.loads(line)
+                try:
+                    message = json.loads(line)
+                except ValueError:
+                    break
                 if "outcomes" in message:
                     outcomes = {k: tuple(v) for k, v in message["outcomes"].items()}
                     break
@@ -164,12 +229,13 @@ def _serve_tests(kernel, command, log_path: Path) -> tuple[dict, str]:
                     answer = {"error": f"the tests sent a malformed request: {request!r:.200}"}
                 else:
                     try:
+                        kernel = kernels.for_question(message.get("question"))
                         answer = {"value": kernel.request(request, str(message.get("what")))}
                     except StudentError as err:
                         answer = {"error": str(err)}
                 proc.stdin.write((json.dumps(answer, allow_nan=True) + "\n").encode())
                 proc.stdin.flush()
-        except (BrokenPipeError, ValueError):
+        except BrokenPipeError:
             pass
         finally:
             proc.stdin.close()
@@ -183,7 +249,7 @@ def grade(args) -> dict:
     """Grade one submission; returns the result record."""
     import nbformat
 
-    from .kernel import Limits, SubmissionKernel
+    from .kernel import Limits
 
     t0 = time.monotonic()
     notes = []
@@ -192,6 +258,7 @@ def grade(args) -> dict:
     except ValueError as err:
         return {"status": "failed", "reason": str(err), "notes": notes}
     placement, tester, tests = _prepare(args)
+    os.chdir(args.scratch)  # kernels' socket paths are short relative to it (see .kernel)
     spec = json.loads((tests / "grader.json").read_text())
     result = {"lab": spec["lab"], "status": "graded", "notes": notes, "cells": [], "tests": {}}
     limits = Limits(
@@ -200,11 +267,16 @@ def grade(args) -> dict:
         memory_mb=args.memory_mb,
         uid=args.uid,
     )
-    with SubmissionKernel(nb, limits, placement) as kernel:
-        records = kernel.run_cells()
-        kernel.start_tests()
-        outcomes, tester_log = _serve_tests(kernel, tester, args.scratch / "private" / "tests.log")
-        result["restarts"] = kernel.restarts
+    kernels = Kernels(args, nb, limits, placement, spec.get("teaches", {}))
+    try:
+        records = kernels.first.run_cells()
+        kernels.first.start_tests()
+        log = args.scratch / "private" / "tests.log"
+        outcomes, tester_log = _serve_tests(kernels, tester, log)
+        result["restarts"] = kernels.restarts
+        notes += kernels.notes
+    finally:
+        kernels.close()
     result["cells"] = [
         {"cell": r.index, "status": r.status, "detail": r.detail, "seconds": round(r.seconds, 2)}
         for r in records

@@ -143,13 +143,14 @@ def cases(solution, student):
 
     case("solution", solution(), FULL)
     case("untouched", student(), ZERO)
-    # snake_fk rolls the wrong way: only the home pose is right (q3 public 1 pt), and the
-    # straight-pose facts of q6 (rank 2, zero x row: the hidden 1 pt); FK-based q4, q5 fail.
-    # (it also warns and writes to stderr, which costs nothing)
+    # snake_fk rolls the wrong way: only the home pose is right (q3 public 1 pt); its own
+    # Jacobians agree with its own FK by finite differences (q5 and q6 public, 1 pt each) and
+    # the straight-pose facts of q6 hold (hidden, 1 pt); the tail and the hidden FK checks
+    # fail. (It also warns and writes to stderr, which costs nothing.)
     case(
         "wrong_fk",
         append_to(solution(), "def snake_fk", WRONG_FK + NOISE),
-        {**FULL, "q3": 1, "q4": 0, "q5": 0, "q6": 1},
+        {**FULL, "q3": 1, "q4": 0, "q5": 1, "q6": 2},
     )
     # an infinite loop at the end of the q1 cell: the cell is skipped, count_urdf never exists
     case(
