@@ -101,6 +101,8 @@ def test_q1_snake_counts(student):
     assert got == want, f"count_urdf(snake(6).to_urdf()) returned {got}, expected {want}"
 
 
+# Pinocchio and MuJoCo read URDF too: here you read it yourself
+teaches("q1", "seasnake_edu.kinematics.SnakeKinematics", "pinocchio", "mujoco", "hebi")
 check("q1")
 
 
@@ -203,6 +205,8 @@ def test_q2_snake_origins(student):
         assert_close(got, six.link(name).origin, atol=1e-8, what=f"joint_origin of {name}_joint")
 
 
+# Pinocchio and MuJoCo read URDF too: here you read it yourself
+teaches("q2", "seasnake_edu.kinematics.SnakeKinematics", "pinocchio", "mujoco", "hebi")
 check("q2")
 
 
@@ -300,8 +304,8 @@ def test_q3_a_bent_pose(student):
 
     q = [0.5, -0.4, 0.3, 0.8, -0.6, 0.2]
     got = np.asarray(student.call("snake_fk", q))
-    # reference values, computed once from the frame rules above (and checked against
-    # Pinocchio by the course's own tests)
+    # reference values, computed once from the frame rules above; the solution reproduces
+    # them and the grader's hidden tests check it against Pinocchio
     origins = [
         [-0.0273, 0.0, 0.0],
         [-0.083377525705, 0.0, 0.030635291917],

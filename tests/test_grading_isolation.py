@@ -25,7 +25,7 @@ from seasnake_edu.grading import cgroups
 from seasnake_edu.grading.batch import MAX_PROCESSES, Settings, grade_batch
 from seasnake_edu.grading.bundle import write_bundle
 from seasnake_edu.grading.master import LabMaster
-from seasnake_edu.grading.sandbox import detect_mode
+from seasnake_edu.grading.sandbox import available, detect_mode
 
 from .grading_cases.lab01_attacks import attacks, reports
 
@@ -38,14 +38,6 @@ needs_root = pytest.mark.skipif(
     reason="grading as root needs root and Linux namespaces; run the suite as root "
     "(as CI does) to check the root-mode isolation",
 )
-
-
-def _userns_available() -> bool:
-    cmd = ["unshare", "--user", "--map-root-user", "--pid", "--fork", "--mount-proc", "true"]
-    try:
-        return subprocess.run(cmd, capture_output=True, timeout=20).returncode == 0
-    except (OSError, subprocess.TimeoutExpired):
-        return False
 
 
 def _digest(folder: Path) -> dict:
@@ -225,7 +217,7 @@ def test_grades_and_executed_notebooks_are_private(as_root):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not _userns_available(), reason="unprivileged user namespaces unavailable")
+@pytest.mark.skipif(not available("userns"), reason="unprivileged user namespaces unavailable")
 def test_without_root_the_jail_still_hides_the_course_and_scratch():
     names = ("b_symlink_launcher", "c_read_private", "f_leave_files", "g_find_files")
     course = Path(tempfile.mkdtemp(prefix="course-"))

@@ -131,15 +131,22 @@ def snake_fk(q):  # Pinocchio itself, without the course's wrapper: the joints' 
     data = model.createData()
     pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
     return np.array([data.oMi[j].homogeneous for j in range(1, model.njoints)])
+
+def joint_origin(urdf_text, joint_name):  # Pinocchio reads the URDF instead
+    model = pin.buildModelFromXML(urdf_text)
+    return model.jointPlacements[model.getJointId(joint_name)].homogeneous
 """
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(
+needs_jail = pytest.mark.skipif(
     detect_mode() == "none",
-    reason="library references are blocked in the jail of modes root "
-    "and userns; this machine has neither",
+    reason="library references are blocked in the jail of modes root and userns; "
+    "this machine has neither",
 )
+
+
+@pytest.mark.slow
+@needs_jail
 def test_lab01_answers_that_call_the_library_get_nothing_for_those_questions(tmp_path):
     master = LabMaster(ROOT / "solutions" / "lab01_kinematics.py")
     subs = []
@@ -152,8 +159,9 @@ def test_lab01_answers_that_call_the_library_get_nothing_for_those_questions(tmp
     rows = grade_batch(bundle, subs, tmp_path / "out", Settings(jobs=2), progress=False)
     library, direct = (r["questions"] for r in rows)
     assert library == {**FULL, "q3": 0, "q4": 0, "q5": 0, "q6": 0}, rows[0]["result"]["tests"]
-    # only snake_fk shortcuts, through Pinocchio directly; the rest builds on it
-    assert direct == {**FULL, "q3": 0, "q4": 0, "q5": 0, "q6": 0}, rows[1]["result"]["tests"]
+    # snake_fk and joint_origin shortcut through Pinocchio directly; q4-q6 build on snake_fk
+    want = {**FULL, "q2": 0, "q3": 0, "q4": 0, "q5": 0, "q6": 0}
+    assert direct == want, rows[1]["result"]["tests"]
     message = rows[0]["result"]["tests"]["test_q3_a_bent_pose"]["message"]
     assert "ShortcutError" in message and "write it yourself" in message
 
@@ -185,11 +193,7 @@ def in_chassis(points, T_vc):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(
-    detect_mode() == "none",
-    reason="library references are blocked in the jail of modes root and userns; "
-    "this machine has neither",
-)
+@needs_jail
 def test_lab02_answers_that_call_the_library_get_nothing_for_those_questions(tmp_path):
     master = LabMaster(ROOT / "solutions" / "lab02_virtual_chassis.py")
     sub = tmp_path / "library.ipynb"

@@ -98,15 +98,31 @@ class SubmissionCgroup:
         return not any(d.exists() for d in self.dirs)
 
 
-def sweep(root=ROOT):
+def _v1_parent(root: Path, controller: str, proc_cgroup: str) -> Path:
+    """Where this process's v1 ``controller`` hierarchy keeps the grading cgroups."""
+    own = _own_path(controller, proc_cgroup).lstrip("/")
+    return root / controller / own / GROUP
+
+
+def sweep(root=ROOT, proc_cgroup=None):
     """Remove the empty cgroups that grading runs no longer running have left behind.
 
     A submission's cgroup is named ``<pid of its grading run>-...``; it is removed
-    only if that process is gone and nothing is left in it.
+    only if that process is gone and nothing is left in it. Looks only where
+    :func:`create` puts them.
     """
+    root = Path(root)
+    try:
+        proc_cgroup = proc_cgroup or Path("/proc/self/cgroup").read_text()
+        if (root / "cgroup.controllers").is_file():
+            parents = [root / GROUP]
+        else:
+            parents = [_v1_parent(root, c, proc_cgroup) for c in ("memory", "pids")]
+    except (OSError, CgroupUnavailable):
+        return []
     removed = []
-    for group in Path(root).glob(f"**/{GROUP}"):
-        for d in group.iterdir():
+    for group in parents:
+        for d in group.iterdir() if group.is_dir() else ():
             if not d.is_dir():
                 continue
             pid = d.name.split("-", 1)[0]
@@ -163,10 +179,8 @@ def _v2(root: Path, name: str, memory_bytes: int, pids: int, own: str) -> Submis
 def _v1(root: Path, name: str, memory_bytes: int, pids: int, proc_cgroup: str):
     dirs = []
     for controller in ("memory", "pids"):
-        hierarchy = root / controller
-        own = _own_path(controller, proc_cgroup).lstrip("/")
-        group = _make(hierarchy / own, GROUP) if own else _make(hierarchy, GROUP)
-        dirs.append(_make(group, name))
+        group = _v1_parent(root, controller, proc_cgroup)
+        dirs.append(_make(_make(group.parent, GROUP), name))
     memory, pid_dir = dirs
     _write(memory / "memory.limit_in_bytes", f"{memory_bytes}\n")
     if (memory / "memory.memsw.limit_in_bytes").exists():  # memory and swap together

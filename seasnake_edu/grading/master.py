@@ -35,6 +35,7 @@ from pathlib import Path
 import nbformat
 
 from .checks import TEST_NAME
+from .shortcuts import teaches
 
 TAGS = ("solution", "starter", "public_test", "hidden_test")
 LAB_NAME = re.compile(r"^lab\d\d_[a-z0-9_]+$")
@@ -99,8 +100,6 @@ def _teaches_of(source: str, where: str) -> dict[str, list[str]]:
             args = []
         if len(args) < 2 or not all(isinstance(a, str) for a in args) or call.keywords:
             raise ValueError(f'{where}: write teaches("qN", "module.name", ...) with strings')
-        from .shortcuts import teaches
-
         teaches(*args)
         found.setdefault(args[0], []).extend(args[1:])
     return found

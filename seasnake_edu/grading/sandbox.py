@@ -102,19 +102,23 @@ def _prefix(mode: str) -> list[str]:
 
 
 @cache
+def available(mode: str) -> bool:
+    """Can this machine run a worker in ``mode`` (``"root"`` or ``"userns"``)?"""
+    if not sys.platform.startswith("linux") or shutil.which("unshare") is None:
+        return False
+    if mode == "root" and os.geteuid() != 0:
+        return False
+    try:
+        done = subprocess.run([*_prefix(mode), "true"], capture_output=True, timeout=20)
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return done.returncode == 0
+
+
+@cache
 def detect_mode() -> str:
     """The strongest isolation this machine allows: ``"root"``, ``"userns"`` or ``"none"``."""
-    if not sys.platform.startswith("linux") or shutil.which("unshare") is None:
-        return "none"
-    candidates = (["root"] if os.geteuid() == 0 else []) + ["userns"]
-    for mode in candidates:
-        try:
-            done = subprocess.run([*_prefix(mode), "true"], capture_output=True, timeout=20)
-        except (OSError, subprocess.TimeoutExpired):
-            continue
-        if done.returncode == 0:
-            return mode
-    return "none"
+    return next((mode for mode in ("root", "userns") if available(mode)), "none")
 
 
 def check_mode(mode: str | None) -> str:

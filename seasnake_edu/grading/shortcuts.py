@@ -208,12 +208,11 @@ def write(overlays, folder) -> list[tuple[str, str]]:
     folder.mkdir(mode=0o755, parents=True, exist_ok=True)
     binds = []
     for k, overlay in enumerate(overlays):
+        source = folder / f"{k}-{Path(overlay.target).name}"
         if "" in overlay.files:
-            source = folder / f"{k}-{Path(overlay.target).name}"
             source.write_text(overlay.files[""])
             source.chmod(0o644)
         else:
-            source = folder / f"{k}-{Path(overlay.target).name}"
             source.mkdir(mode=0o755)
             for name, text in overlay.files.items():
                 (source / name).write_text(text)

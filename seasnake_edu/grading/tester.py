@@ -109,8 +109,7 @@ def run_tests(bundle: Path, student) -> dict:
             from .checks import TEST_NAME
 
             m = TEST_NAME.match(item.name)
-            if hasattr(student, "question"):
-                student.question = m.group(1) if m else None
+            student.question = m.group(1) if m else None
 
         def pytest_collection_modifyitems(self, items):
             items.sort(key=lambda item: hidden.get(item.name, True))  # stable: public first
