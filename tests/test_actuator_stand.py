@@ -106,8 +106,12 @@ def test_hebi_py_command_drives_the_stand():
 def test_bad_input_never_breaks_the_stand():
     with pytest.raises(ValueError, match="load"):
         TestStand("wall")
-    with pytest.raises(ValueError, match="unknown size"):
+    with pytest.raises(ValueError, match="unknown option.*radius"):
         TestStand("pendulum", radius=0.1)
+    with pytest.raises(ValueError, match=r"spring_stiffness must lie in \[4, 40\]"):
+        TestStand("locked", spring_stiffness=100.0)
+    with pytest.raises(ValueError, match="stiction must be a number"):
+        TestStand("locked", stiction=float("nan"))
     with pytest.raises(ValueError, match="positive"):
         TestStand("inertia", inertia=-1.0)
     stand = TestStand("free")
@@ -420,3 +424,17 @@ def test_the_velocity_feedback_must_be_motor_or_output():
 
     with pytest.raises(ValueError, match="'motor' or 'output'"):
         replace(SEA_SNAKE_DRIVETRAIN, velocity_feedback="spring")
+
+
+def test_a_hidden_spring_sets_the_deflection_a_held_torque_gives():
+    """A locked output held at 3 N·m deflects the spring by 3 / k, for the k the stand was given."""
+    for k in (8.0, 16.0):
+        stand = TestStand("locked", spring_stiffness=k, noise=False)
+        cmd = sim.GroupCommand(1)
+        cmd.effort = 3.0
+        for _ in range(50):
+            stand.group.send_command(cmd)
+            stand.group.get_next_feedback()
+        truth = stand.truth()
+        assert truth["deflection"] == pytest.approx(3.0 / k, rel=0.05)
+        assert truth["spring_torque"] == pytest.approx(3.0, abs=0.15)

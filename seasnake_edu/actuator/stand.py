@@ -15,6 +15,7 @@ The stand is a backend of :class:`seasnake_edu.sim.Group`; ``stand.group`` is a 
 
 from __future__ import annotations
 
+import dataclasses
 import numbers
 
 import numpy as np
@@ -31,6 +32,53 @@ _SIZES = {
     "mass": 0.2,
     "length": 0.15,
 }
+
+
+# Drivetrain parameters a grader (or a curious student) can set on the stand, each a keyword
+# of TestStand: name -> (spec part, spec field, lowest, highest allowed). The ranges keep the
+# model physical and stable at the 1 kHz step; each is checked with a ValueError naming it.
+PARAMETERS = {
+    "spring_stiffness": ("spring", "stiffness", 4.0, 40.0),
+    "maxwell_stiffness": ("spring", "maxwell_stiffness", 0.0, 20.0),
+    "relaxation_time": ("spring", "relaxation_time", 0.005, 1.0),
+    "encoder_noise": ("encoder", "noise", 0.0, 0.01),
+    "backlash": ("gear", "backlash", 0.0, 0.05),
+    "stiction": ("gear", "coulomb_friction", 0.0, 1.0),
+}
+
+
+def check_range(name: str, value, low: float, high: float) -> float:
+    """``value`` as a float if it is a real number in [low, high], else a ValueError naming it."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a number in [{low:g}, {high:g}], got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{name} must lie in [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
+def drivetrain_with(drivetrain, **parameters):
+    """A copy of ``drivetrain`` with the named :data:`PARAMETERS` replaced (ranges checked).
+
+    Examples
+    --------
+    >>> from seasnake_edu.specs.actuator import SEA_SNAKE_DRIVETRAIN
+    >>> drivetrain_with(SEA_SNAKE_DRIVETRAIN, spring_stiffness=10.0).spring.stiffness
+    10.0
+    """
+    unknown = set(parameters) - set(PARAMETERS)
+    if unknown:
+        raise ValueError(
+            f"unknown stand parameter(s) {sorted(unknown)}; allowed: {sorted(PARAMETERS)}"
+        )
+    parts = {}
+    for name, value in parameters.items():
+        part, attr, low, high = PARAMETERS[name]
+        parts.setdefault(part, {})[attr] = check_range(name, value, low, high)
+    changes = {
+        part: dataclasses.replace(getattr(drivetrain, part), **fields)
+        for part, fields in parts.items()
+    }
+    return dataclasses.replace(drivetrain, **changes)
 
 
 def _mjcf(load, sizes, params, dt):
@@ -95,9 +143,12 @@ class TestStand:
         Sensor noise on.
     feedback_frequency, command_lifetime, realtime
         Passed to :class:`seasnake_edu.sim.Group`.
-    **sizes
-        ``output_inertia`` (kg·m², default 7e-5), ``inertia`` (flywheel, 0.01 kg·m²),
-        ``mass`` (0.2 kg) and ``length`` (0.15 m) of the pendulum.
+    **options
+        Sizes of the load: ``output_inertia`` (kg·m², default 7e-5), ``inertia`` (flywheel,
+        0.01 kg·m²), ``mass`` (0.2 kg) and ``length`` (0.15 m) of the pendulum; and the
+        drivetrain's :data:`PARAMETERS` (``spring_stiffness``, ``maxwell_stiffness``,
+        ``relaxation_time``, ``encoder_noise``, ``backlash``, ``stiction``), each within its
+        range, replacing the value of ``drivetrain`` (so a grader can hide them).
 
     Notes
     -----
@@ -124,16 +175,23 @@ class TestStand:
     def __init__(self, load: str = "free", seed: int = 0, noise: bool = True,
                  feedback_frequency: float = 100.0, command_lifetime: int = 250,
                  realtime: bool = False, module=SEA_SNAKE_MODULE,
-                 drivetrain=SEA_SNAKE_DRIVETRAIN, **sizes):  # fmt: skip
+                 drivetrain=SEA_SNAKE_DRIVETRAIN, **options):  # fmt: skip
         import mujoco
 
         from ..sim.group import Group
 
         if load not in LOADS:
             raise ValueError(f"load must be one of {LOADS}, got {load!r}")
-        unknown = set(sizes) - set(_SIZES)
+        unknown = set(options) - set(_SIZES) - set(PARAMETERS)
         if unknown:
-            raise ValueError(f"unknown size(s) {sorted(unknown)}; sizes are {sorted(_SIZES)}")
+            raise ValueError(
+                f"unknown option(s) {sorted(unknown)}; sizes are {sorted(_SIZES)}, "
+                f"drivetrain parameters {sorted(PARAMETERS)}"
+            )
+        sizes = {k: v for k, v in options.items() if k in _SIZES}
+        drivetrain = drivetrain_with(
+            drivetrain, **{k: v for k, v in options.items() if k in PARAMETERS}
+        )
         self.sizes = {**_SIZES, **sizes}
         for name, value in self.sizes.items():
             if not (isinstance(value, numbers.Real) and np.isfinite(value) and value > 0):
