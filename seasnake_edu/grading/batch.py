@@ -28,7 +28,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import cgroups, sandbox
+from . import cgroups, compiled, sandbox
 from .bundle import read_bundle
 from .tester import bundle_hash
 from .worker import RESULT_MARK
@@ -123,6 +123,9 @@ def _run_one(bundle, sha256, notebook, scratch, settings, mode, slot, cgroup_nam
     if mode == "root":
         uids = (sandbox.kernel_uid(slot), sandbox.tester_uid(slot))
         args += ["--uid", str(uids[0]), "--tester-uid", str(uids[1])]
+    if mode in ("root", "userns"):  # jailed processes get copies of the compiled kernels
+        for folder in compiled.ready_folders():
+            args += ["--numba-cache", str(folder)]
     group, why_not = _cgroup(settings, mode, cgroup_name)
     if group is not None:
         for procs in group.procs:

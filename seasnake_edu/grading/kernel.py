@@ -162,9 +162,16 @@ def _client_class():
     return LimitedClient
 
 
-def _kernel_env(home: str) -> dict:
-    """The kernel's whole environment (``home`` as the kernel sees it)."""
+#: Where in its home a kernel finds its copy of the compiled kernels, if the grader made one.
+NUMBA_CACHE = ".numba"
+
+
+def _kernel_env(home: str, numba_cache: str | None = None) -> dict:
+    """The kernel's whole environment (``home`` as the kernel sees it; ``numba_cache``, if
+    given, a copy of the compiled kernels as the kernel sees it, see :mod:`.compiled`)."""
     import seasnake_edu
+
+    from . import compiled
 
     package_root = str(Path(seasnake_edu.__file__).resolve().parents[1])
     env = {
@@ -181,6 +188,8 @@ def _kernel_env(home: str) -> dict:
         "LANG": "C.UTF-8",
         "TMPDIR": home,
     }
+    if numba_cache:
+        env[compiled.ENV] = numba_cache
     return env
 
 
@@ -291,7 +300,12 @@ class SubmissionKernel:
             raise_on_iopub_timeout=True,
         )
         client.reset_execution_trackers()
-        client.start_new_kernel(env=_kernel_env(place.inside(self.home)), cwd=self.home)
+        numba_cache = os.path.join(self.home, NUMBA_CACHE)
+        env = _kernel_env(
+            place.inside(self.home),
+            place.inside(numba_cache) if os.path.isdir(numba_cache) else None,
+        )
+        client.start_new_kernel(env=env, cwd=self.home)
         client.start_new_kernel_client()
         self.client = client
 

@@ -45,6 +45,9 @@ def _parse(argv):
     p.add_argument("--uid", type=int, default=None, help="the kernel's user (root mode)")
     p.add_argument("--tester-uid", type=int, default=None, help="the tests' user (root mode)")
     p.add_argument("--cgroup-procs", action="append", default=[])
+    p.add_argument(
+        "--numba-cache", action="append", default=[], help="a folder of compiled kernels to copy"
+    )
     return p.parse_args(argv)
 
 
@@ -88,8 +91,8 @@ def _copy_bundle(source: Path, dest: Path, sha256: str, group: int | None, jaile
 
 def _kernel_placement(args, name: str, overlays=()):
     """A work area for kernels, in a jail of its own (``overlays``: see :mod:`.shortcuts`)."""
-    from . import jail
-    from .kernel import Placement
+    from . import compiled, jail
+    from .kernel import NUMBA_CACHE, Placement
 
     private = args.scratch / "private"
     if args.mode not in ("root", "userns"):
@@ -100,6 +103,7 @@ def _kernel_placement(args, name: str, overlays=()):
     area = kernel_root / "seasnake"
     area.mkdir(mode=0o755)
     jail.tmpfs(area / "home", 0o700, size="1g", uid=args.uid)
+    compiled.copy_cache(area / "home" / NUMBA_CACHE, args.numba_cache, uid=args.uid)
     return Placement(
         area=str(area),
         private=str(private),
@@ -109,9 +113,13 @@ def _kernel_placement(args, name: str, overlays=()):
     )
 
 
+#: The tester's copy of the compiled kernels, inside its jail (its private /tmp).
+TESTER_NUMBA_CACHE = "/tmp/.numba"
+
+
 def _prepare(args):
     """The bundle's copy, the first kernel's placement and the tester's command."""
-    from . import jail
+    from . import compiled, jail
 
     scratch = args.scratch
     jailed = args.mode in ("root", "userns")
@@ -125,6 +133,9 @@ def _prepare(args):
     if not jailed:
         return placement, tester + ["--bundle", str(tests)], tests
     tester_root = jail.build(scratch / "tester", extra=[(str(tests), "/tests", False)])
+    compiled.copy_cache(
+        tester_root / TESTER_NUMBA_CACHE.lstrip("/"), args.numba_cache, uid=args.tester_uid
+    )
     tester += ["--bundle", "/tests", "--jail", str(tester_root)]
     if args.tester_uid is not None:
         tester += ["--uid", str(args.tester_uid)]
@@ -184,10 +195,12 @@ class Kernels:
                 k.close()
 
 
-def _tester_env() -> dict:
+def _tester_env(jailed: bool) -> dict:
     import seasnake_edu
 
-    return {
+    from . import compiled
+
+    env = {
         "PATH": os.environ.get("PATH", "/usr/bin:/bin"),
         "PYTHONPATH": str(Path(seasnake_edu.__file__).resolve().parents[1]),
         "PYTHONDONTWRITEBYTECODE": "1",
@@ -198,6 +211,9 @@ def _tester_env() -> dict:
         "LANG": "C.UTF-8",
         "PYTHONHASHSEED": "0",
     }
+    if jailed:  # the tester's copy of the compiled kernels (see _prepare)
+        env[compiled.ENV] = TESTER_NUMBA_CACHE
+    return env
 
 
 def _serve_tests(kernels, command, log_path: Path) -> tuple[dict, str]:
@@ -211,7 +227,7 @@ def _serve_tests(kernels, command, log_path: Path) -> tuple[dict, str]:
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             stderr=log,
-            env=_tester_env(),
+            env=_tester_env(jailed="--jail" in command),
             cwd="/",
         )
         outcomes = {}
