@@ -91,3 +91,19 @@ def test_an_output_flood_is_cut_and_grading_goes_on():
         kept = sum(len(o.get("text", "")) for o in nb.cells[0].outputs)
         assert kept <= MAX_OUTPUT_CHARS + 20_000
         assert KernelStudent(kernel).eval("after") == 1
+
+
+@pytest.mark.parametrize("figures", [True, False])
+def test_a_kernel_without_figures_draws_none(figures):
+    import dataclasses
+
+    from seasnake_edu.grading.kernel import Placement
+
+    plot = "import matplotlib.pyplot as plt\nplt.plot([0, 1], [1, 0])\nplt.show()\ndone = 1"
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(plot)])
+    placement = dataclasses.replace(Placement.temporary(), figures=figures)
+    with SubmissionKernel(nb, Limits(cell_timeout=60, total_timeout=100), placement) as kernel:
+        kernel.run_cells()
+        assert KernelStudent(kernel).eval("done") == 1
+    images = [o for o in nb.cells[0].outputs if "image/png" in o.get("data", {})]
+    assert len(images) == (1 if figures else 0)

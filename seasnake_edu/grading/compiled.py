@@ -69,11 +69,9 @@ def _exercise():
     """Run the package's compiled paths once, so that numba compiles and saves each kernel."""
     import numpy as np
 
-    from ..actuator import ActuatorBank, TestStand
+    from ..actuator import ActuatorBank, TestStand, kernel
     from ..datasets import synthetic_trial
     from ..estimation import SnakeEstimator
-
-    from ..actuator import kernel
 
     TestStand(load="locked").group.get_next_feedback()  # the bank coupled to MuJoCo
     kernel.motor_friction(1e-3, 0.02, 0.05, 0.1, 0.0)  # inside tick_mujoco, saved on its own

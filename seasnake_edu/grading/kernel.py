@@ -82,6 +82,10 @@ class Placement:
         ``cgroup.procs`` files the launcher joins (see :mod:`.cgroups`).
     drop_capabilities : bool
         Give up every capability (for uid 0 of a user namespace).
+    figures : bool
+        Render figures into the executed notebook (matplotlib's inline backend); without,
+        matplotlib draws nothing (its ``Agg`` backend, ``plt.show()`` does nothing), which
+        saves the drawing for a kernel whose outputs nobody reads.
     """
 
     area: str
@@ -89,6 +93,7 @@ class Placement:
     jail: str | None = None
     cgroup_procs: tuple[str, ...] = ()
     drop_capabilities: bool = False
+    figures: bool = True
 
     def inside(self, path) -> str:
         """``path`` as the kernel sees it."""
@@ -305,6 +310,8 @@ class SubmissionKernel:
             place.inside(self.home),
             place.inside(numba_cache) if os.path.isdir(numba_cache) else None,
         )
+        if not place.figures:
+            env["MPLBACKEND"] = "Agg"  # ipykernel keeps a backend that is already set
         client.start_new_kernel(env=env, cwd=self.home)
         client.start_new_kernel_client()
         self.client = client

@@ -22,6 +22,7 @@ of this process). The executed notebook travels in that line.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
@@ -178,7 +179,8 @@ class Kernels:
         overlays = shortcuts.write(
             shortcuts.plan(refs), self.args.scratch / "private" / f"{name}-files"
         )
-        placement = _kernel_placement(self.args, name, overlays)
+        # nobody reads this kernel's outputs: the first kernel's are the executed notebook
+        placement = dataclasses.replace(_kernel_placement(self.args, name, overlays), figures=False)
         kernel = SubmissionKernel(self.clean, self.limits, placement)
         kernel.run_cells()
         kernel.start_tests()
