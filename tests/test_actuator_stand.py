@@ -112,7 +112,7 @@ def test_bad_input_never_breaks_the_stand():
         TestStand("locked", spring_stiffness=100.0)
     with pytest.raises(ValueError, match="stiction must be a number"):
         TestStand("locked", stiction=float("nan"))
-    with pytest.raises(ValueError, match="positive"):
+    with pytest.raises(ValueError, match=r"inertia must lie in \[0.0001, 1\]"):
         TestStand("inertia", inertia=-1.0)
     stand = TestStand("free")
     group = stand.group
@@ -265,7 +265,8 @@ def test_coupling_drives_several_modules_like_separate_stands():
     cmd = sim.GroupCommand(2)
     cmd.position = [0.4, -0.3]
     bank.apply_command(cmd)
-    stands = [TestStand("free", noise=False) for _ in range(2)]
+    # (no gear play: a light output rattling in it would make rounding differences grow)
+    stands = [TestStand("free", noise=False, backlash=0.0) for _ in range(2)]
     for stand, target in zip(stands, (0.4, -0.3), strict=True):
         one = sim.GroupCommand(1)
         one.position = target
@@ -275,7 +276,7 @@ def test_coupling_drives_several_modules_like_separate_stands():
         mujoco.mj_step(model, data)
         for stand in stands:
             stand.advance(0.001)
-    expected = [stand.truth()["output_angle"] for stand in stands]
+    expected = [stand.coupling.output_angles()[0] for stand in stands]  # the engines' states
     np.testing.assert_allclose(coupling.output_angles(), expected, atol=1e-9)
     with pytest.raises(ValueError, match="no joint"):
         MujocoCoupling(model, data, bank, ["motor0", "nope"], ["out0", "out1"])
@@ -327,7 +328,7 @@ def test_the_coupling_applies_coulomb_friction_with_stiction(torque, v0, expecte
     model = mujoco.MjModel.from_xml_string(_rotor_model())
     data = mujoco.MjData(model)
     coupling = MujocoCoupling(model, data, _ConstantTorque(torque), ["motor"], ["out"])
-    np.testing.assert_allclose(coupling.drive[:, 0], [0.018 + 1e-12, 0.05, 0.0, 0.0])
+    np.testing.assert_allclose(coupling.drive[:, 0], [0.018 + 1e-12, 0.05, 0.0, 0.0, 0.0, 0.0])
     data.qvel[model.joint("motor").dofadr[0]] = v0
     velocities = []
     for _ in range(800):

@@ -110,7 +110,7 @@ def test_failures_are_explained_not_silent(batch):
     assert "kernel died" in cells["os_exit"]
     assert "out of memory" in cells["memory_bomb_cell"]
     results = json.loads((batch["tmp"] / "run2" / "os_exit" / "results.json").read_text())
-    assert results["score"] == 11 and "kernel died" in results["output"]
+    assert results["score"] == 15 and "kernel died" in results["output"]
     jac = rows["memory_bomb_call"]["result"]["tests"]["test_q5_matches_finite_differences"]
     assert "out of memory" in jac["message"]
 

@@ -120,6 +120,15 @@ def module_jacobian(q, i):
 def tail_jacobian(q):
     return SK(make_snake(len(q))).jacobian(q, "tail")[:3]
 
+def chain_fk(q, twists, start):  # the chain as an assembly on a weightless base, through SK
+    from seasnake_edu.description import Assembly, BoxSpec, Part
+    from seasnake_edu.description.transforms import rot_x
+    parts = [Part("base", "base", BoxSpec((1e-3, 1e-3, 1e-3), 1e-6))]
+    for k in range(len(q)):
+        mount = np.asarray(start, dtype=float) if k == 0 else rot_x(twists[k - 1])
+        parts.append(Part(f"SA{k + 1:02d}", "module", SEA_SNAKE_MODULE, parts[-1].name, mount))
+    return SK(Assembly(parts)).body_frames(q)
+
 straight_rank = int(np.linalg.matrix_rank(tail_jacobian(np.zeros(6))))
 """
 
@@ -158,7 +167,9 @@ def test_lab01_answers_that_call_the_library_get_nothing_for_those_questions(tmp
     bundle = write_bundle(master, tmp_path / "bundle")
     rows = grade_batch(bundle, subs, tmp_path / "out", Settings(jobs=2), progress=False)
     library, direct = (r["questions"] for r in rows)
-    assert library == {**FULL, "q3": 0, "q4": 0, "q5": 0, "q6": 0}, rows[0]["result"]["tests"]
+    # chain_fk through SnakeKinematics loses its two tests; two_arms (q7's other half) stands
+    want = {**FULL, "q3": 0, "q4": 0, "q5": 0, "q6": 0, "q7": 2}
+    assert library == want, rows[0]["result"]["tests"]
     # snake_fk and joint_origin shortcut through Pinocchio directly; q4-q6 build on snake_fk
     want = {**FULL, "q2": 0, "q3": 0, "q4": 0, "q5": 0, "q6": 0}
     assert direct == want, rows[1]["result"]["tests"]
@@ -169,8 +180,12 @@ def test_lab01_answers_that_call_the_library_get_nothing_for_those_questions(tmp
 LAB02_LIBRARY_ANSWERS = """
 import numpy as np
 import seasnake_edu.kinematics as K
+from seasnake_edu.gaits import Gait, Wave
 from seasnake_edu.kinematics import virtual_chassis as vc
 from seasnake_edu.kinematics.virtual_chassis import virtual_chassis_sequence as seq
+
+def gait_angles(t, n_modules, dorsal, lateral, phase):
+    return Gait("mine", Wave(*dorsal), Wave(*lateral), phase).angles(t, int(n_modules))
 
 def principal_axes(points):
     P = np.asarray(points, dtype=float)
@@ -189,6 +204,9 @@ def in_chassis(points, T_vc):
     F = np.tile(np.eye(4), (len(P), 1, 1))
     F[:, :3, 3] = P
     return K.in_virtual_chassis(F, T_vc)[:, :3, 3]
+
+def steady_chassis_sequence(points_seq):
+    return seq(points_seq)
 """
 
 
@@ -202,4 +220,5 @@ def test_lab02_answers_that_call_the_library_get_nothing_for_those_questions(tmp
     (row,) = grade_batch(bundle, [sub], tmp_path / "out", Settings(), progress=False)
     # wobble_chassis was computed by the solution's own cells before the last one: Q6 keeps it
     full = master.questions
-    assert row["questions"] == {**full, "q2": 0, "q3": 0, "q4": 0, "q5": 0}, row["result"]["tests"]
+    want = {**full, "q1": 0, "q2": 0, "q3": 0, "q4": 0, "q5": 0, "q7": 0}
+    assert row["questions"] == want, row["result"]["tests"]

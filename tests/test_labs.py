@@ -14,7 +14,13 @@ MASTERS = find_masters(ROOT / "solutions")
 
 
 def test_there_are_labs():
-    assert [m.name for m in MASTERS] == ["lab01_kinematics", "lab02_virtual_chassis"]
+    assert [m.name for m in MASTERS] == [
+        "lab01_kinematics",
+        "lab02_virtual_chassis",
+        "lab03_sea_torque",
+        "lab04_pid",
+        "lab06_kalman",
+    ]
 
 
 @pytest.mark.parametrize("master", MASTERS, ids=lambda m: m.name)

@@ -27,7 +27,7 @@ def test_labs_build_writes_everything_asked_for(tmp_path, capsys):
     )
     assert code == 0
     out = capsys.readouterr().out
-    assert "built 2 labs" in out
+    assert f"built {len(list((ROOT / 'solutions').glob('lab*.py')))} labs" in out
     for lab in ("lab01_kinematics", "lab02_virtual_chassis"):
         assert (tmp_path / "labs" / f"{lab}.ipynb").read_text() == (
             ROOT / "labs" / f"{lab}.ipynb"

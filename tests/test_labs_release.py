@@ -89,7 +89,9 @@ def test_the_release_holds_the_student_notebooks_and_nothing_hidden(tmp_path, ca
     out = tmp_path / "release"
     assert main(["labs", "release", str(out), "--masters", str(ROOT / "solutions")]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["README.md", "lab01_kinematics.ipynb", "lab02_virtual_chassis.ipynb"]
+    masters = sorted(ROOT.joinpath("solutions").glob("lab*.py"))
+    assert names == ["README.md", *(f"{m.stem}.ipynb" for m in masters)]
+    assert len(masters) >= 5
     for path in out.glob("*.ipynb"):
         master = LabMaster(ROOT / "solutions" / f"{path.stem}.py")
         text = path.read_text()

@@ -46,9 +46,17 @@ def test_sequence_is_animated_with_one_track_per_module():
     (anim,) = [c for c in _decoded(html) if c["type"] == "set_animation"]
     assert anim["type"] == "set_animation"
     clips = {a["path"]: a["clip"] for a in anim["animations"]}
-    assert sorted(clips) == [f"/meshcat/snake/SA{i:02d}" for i in range(1, 5)]
+    modules = [f"SA{i:02d}" for i in range(1, 5)]
+    # each module's housing and its body frame's triad move; the head moves with the frames
+    assert sorted(clips) == sorted(
+        ["/meshcat/snake/head"]
+        + [f"/meshcat/snake/{m}" for m in modules]
+        + [f"/meshcat/frames/{m}" for m in modules]
+    )
     track = next(t for t in clips["/meshcat/snake/SA03"]["tracks"] if t["name"] == ".position")
     assert len(track["keys"]) == 8 and clips["/meshcat/snake/SA03"]["fps"] == 10
+    triad = next(t for t in clips["/meshcat/frames/SA03"]["tracks"] if t["name"] == ".position")
+    np.testing.assert_allclose([k["value"] for k in triad["keys"]], frames[:, 2, :3, 3], atol=1e-6)
 
 
 def test_bad_frames_are_refused_and_display_is_an_iframe():
@@ -57,3 +65,28 @@ def test_bad_frames_are_refused_and_display_is_an_iframe():
     with pytest.raises(ValueError, match="finite"):
         snake_html(np.full((2, 4, 4), np.nan))
     assert "<iframe srcdoc=" in show_snake(np.tile(np.eye(4), (2, 1, 1))).data
+
+
+def test_the_chassis_and_the_head_follow_the_frames_given():
+    from seasnake_edu.description.transforms import rot_z, trans
+
+    q = 0.4 * np.sin(np.linspace(0, 2 * np.pi, 5)[:, None] + np.arange(4))
+    frames = SnakeKinematics(snake(4)).body_frames(q)
+    chassis = np.array([trans(0.1 * t, 0, 0) @ rot_z(0.2 * t) for t in range(5)])
+    moved = np.einsum("ij,tnjk->tnik", trans(0.5, 0.2, 0), frames)  # no longer in the head frame
+    (anim,) = [
+        c for c in _decoded(snake_html(moved, chassis=chassis)) if c["type"] == "set_animation"
+    ]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    track = next(t for t in clips["/meshcat/frames/chassis"]["tracks"] if t["name"] == ".position")
+    np.testing.assert_allclose([k["value"] for k in track["keys"]], chassis[:, :3, 3], atol=1e-6)
+    # the head is drawn in line with module 1: its cylinder's centre ahead of joint 1
+    head = next(t for t in clips["/meshcat/snake/head"]["tracks"] if t["name"] == ".position")
+    ahead = np.einsum("tij,tj->ti", moved[:, 0, :3, :3], [[1.0, 0, 0]] * 5)
+    centres = np.array([k["value"] for k in head["keys"]])
+    along = np.einsum("ti,ti->t", centres - moved[:, 0, :3, 3], ahead)
+    assert (along > 0.0273).all()
+    with pytest.raises(ValueError, match="chassis must have shape"):
+        snake_html(frames, chassis=np.eye(3))
+    with pytest.raises(ValueError, match="head must have shape"):
+        snake_html(frames, head=np.zeros((2, 4, 4)))

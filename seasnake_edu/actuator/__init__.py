@@ -17,6 +17,10 @@ control strategies, thermal model, and a single-module test stand.
 - :class:`TestStand` — one module on a bench in MuJoCo behind ``seasnake_edu.sim.Group``;
   :mod:`.experiments` runs the report's position step (Fig. B.9) and repeated stalls
   (Fig. B.10) on it.
+- :mod:`.loop` — your own controller in the loop through hebi-py's API
+  (:func:`run_controller`, at the group's feedback rate, up to every 1 ms firmware tick on the
+  stand; :func:`pid_controller`), and what to measure of a response (:func:`step_metrics`,
+  :func:`oscillation`).
 
 Examples
 --------
@@ -27,6 +31,7 @@ Examples
 
 from .bank import ActuatorBank, mujoco_joint_params
 from .coupling import MujocoCoupling
+from .loop import oscillation, pid_controller, run_controller, step_metrics
 from .pid import DEFAULT_GAINS, GAIN_FIELDS, PID, pid_step, validate_gains
 from .spring import OnlineSpringEstimator, fit_spring_constant, maxwell_update, sls_torque
 from .stand import LOADS, TestStand
@@ -47,6 +52,10 @@ __all__ = [
     "maxwell_update",
     "sls_torque",
     "LOADS",
+    "run_controller",
+    "pid_controller",
+    "step_metrics",
+    "oscillation",
     "TwoNodeThermal",
     "current_limit",
     "winding_resistance",

@@ -131,7 +131,9 @@ class ActuatorBank:
     targets : dict
         ``position``, ``velocity``, ``effort``, ``pwm`` targets, (n,) each, NaN = off.
     strategy, spring_constant : ndarray
-        Control strategy (0-4) and the firmware's spring constant per module.
+        Control strategy (0-4) and the firmware's spring constant per module (at start and
+        after a reset, ``drivetrain.spring.firmware_constant``; a command's
+        ``spring_constant`` sets it).
     gains : dict
         ``{"position_kp": (n,), ..., "control_strategy": (n,)}`` (a copy).
     pwm, current, current_limit, effort_target : ndarray
@@ -150,9 +152,11 @@ class ActuatorBank:
     full 1 ms tick has elapsed, holding its PWM in between; electrics and hysteresis advance
     every step, the thermal models every 10 ticks. Velocities are sensed as the true ones plus
     white noise (0.01 rad/s, an assumption standing for the firmware's filtered encoder
-    derivative). The gear's backlash shows only in ``motor_position`` (a play between motor
-    shaft and gear output in the driving direction); it does not open a dead band in the
-    torque path.
+    derivative). The bank itself plays the gear's backlash only in ``motor_position`` (the
+    motor shaft leads the gear output by half the play in the driving direction); an engine
+    can put the play in the torque path too, as a dead band of the spring
+    (:class:`MujocoCoupling` does when the model's spring tendon has one, as the test stand's
+    has): it then gives the bank the spring's input angle and deflection rate.
 
     Examples
     --------
@@ -205,7 +209,7 @@ class ActuatorBank:
         self._g = {k: v.copy() for k, v in self._default_gains.items()}
         self._bind_gain_views()
         self.strategy = np.full(n, self._default_strategy, dtype=np.int32)
-        self.spring_constant = np.full(n, d.spring.stiffness)
+        self.spring_constant = np.full(n, d.spring.firmware_constant)
         self.limits = {
             "position_limit_min": np.full(n, -module.joint_limit),
             "position_limit_max": np.full(n, module.joint_limit),
@@ -347,7 +351,7 @@ class ActuatorBank:
         self._K, self._B, self._L, self._C = K, B, L, C
         self._F = np.zeros((2, K.F_COUNT), dtype=np.int64)
         self._work = np.zeros((2, 3, n))
-        self._x = np.zeros((4, n))
+        self._x = np.zeros((5, n))
         C[K.C_DT] = np.nan  # no step yet: the first one sets the hysteresis decay
         th, mo = self.drivetrain.thermal, self.drivetrain.motor
         C[K.C_R_WH], C[K.C_R_HA] = th.winding_to_housing, th.housing_to_ambient
@@ -493,7 +497,7 @@ class ActuatorBank:
             if ((cs[m] < 0) | (cs[m] > 4)).any():
                 raise ValueError(f"control_strategy must be 0-4, got {cs}")
             strategy = np.where(m, cs, strategy).astype(np.int32)
-        spring = np.where(reset, self.drivetrain.spring.stiffness, self.spring_constant)
+        spring = np.where(reset, self.drivetrain.spring.firmware_constant, self.spring_constant)
         k = read("spring_constant")
         if k is not None:
             m = set_mask("spring_constant", k)
@@ -633,7 +637,7 @@ class ActuatorBank:
         for name in GAIN_FIELDS:
             self._g[name][:, m] = self._default_gains[name][:, m]
         self.strategy[m] = self._default_strategy
-        self.spring_constant[m] = self.drivetrain.spring.stiffness
+        self.spring_constant[m] = self.drivetrain.spring.firmware_constant
         self._settings_version += 1
         self.set_limp(m)
         self._bind_gain_views()
@@ -748,12 +752,16 @@ class ActuatorBank:
         self._ticks = 0
 
     # -- physics coupling ------------------------------------------------------
-    def step(self, dt, motor_angle, motor_velocity, output_angle, output_velocity):
+    def step(self, dt, motor_angle, motor_velocity, output_angle, output_velocity,
+             spring_rate=None):  # fmt: skip
         """Advance by ``dt`` (<= 1 ms) from the engine's state; return the motor-side torque.
 
         Angles are relative to each module's input housing: ``motor_angle`` is the gear
-        output (motor shaft / 349), ``output_angle`` the output shaft. Returns the torque
-        (N·m, shape (n,)) to apply on the motor-side hinge; afterwards
+        output, the spring's input (motor shaft / 349), ``output_angle`` the output shaft;
+        ``spring_rate`` the rate of the spring's deflection, which feeds the rubber's
+        hysteresis (default ``motor_velocity - output_velocity``; an engine that plays the
+        gear's backlash passes 0 while the play is open, see :class:`MujocoCoupling`).
+        Returns the torque (N·m, shape (n,)) to apply on the motor-side hinge; afterwards
         :attr:`hysteresis_torque` holds the rubber's torque beyond ``k * deflection``, which
         the engine applies along the spring (on the output, and reversed on the motor side).
 
@@ -774,6 +782,10 @@ class ActuatorBank:
                 )
             x = self._x
             x[0], x[1], x[2], x[3] = inputs
+            if spring_rate is None:
+                np.subtract(x[1], x[3], out=x[4])
+            else:
+                x[4] = spring_rate
             self._call_kernel(dt, self._K.FULL, self._kernel[0], (x,))
             return self.motor_torque.copy()
         ma = np.asarray(motor_angle, dtype=float)
@@ -807,7 +819,8 @@ class ActuatorBank:
             self._maxwell_gain = sp.maxwell_stiffness * sp.relaxation_time * (1 - self._decay)
         # standard linear solid, exact over dt (see spring.maxwell_update)
         h = self.hysteresis_torque * self._decay
-        h += self._maxwell_gain * (mv - ov)
+        rate = mv - ov if spring_rate is None else np.asarray(spring_rate, dtype=float)
+        h += self._maxwell_gain * rate
         self.hysteresis_torque = h
         return self._kt_eff * current
 
@@ -815,8 +828,9 @@ class ActuatorBank:
         """:meth:`step` reading and writing MuJoCo's arrays directly (the compiled bank only).
 
         ``index`` (4, n) intp: the motor-side hinges' qpos and dof addresses, then the output
-        hinges'; ``drive`` (4, n) float: each motor side's inertia, Coulomb friction, spring
-        stiffness and damping (:class:`MujocoCoupling` reads them from the model). Writes what
+        hinges'; ``drive`` (6, n) float: each motor side's inertia, Coulomb friction, spring
+        stiffness and damping, and the spring's dead band, the gear's play (:class:`MujocoCoupling`
+        reads them from the model). Writes what
         :meth:`MujocoCoupling.apply` writes; the torques stay in :attr:`motor_torque`. Returns
         whether every torque is finite. :meth:`kernel_call` gives the same step as one direct
         call.

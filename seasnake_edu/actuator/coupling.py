@@ -15,6 +15,15 @@ friction; sliding: the friction). A motor side that hangs from the world on a bo
 force but the motor's, the spring's and its own damping, so the force that stops it is known
 before the step; MuJoCo's friction constraint would cost a row of the constraint solver per
 module at every step.
+
+The gear's backlash can act in the physics: a spring tendon with a dead band (MuJoCo's
+``springlength="low high"``, ``low <= 0 <= high``) pulls only when the deflection leaves the
+band. The motor-side hinge is then the motor side of the play (the geartrain, with the rotor's
+inertia) and the spring's light input is not a body of its own: inside the play it follows
+the output, beyond it the spring deflects by the excess (:func:`~.kernel.spring_input`). The
+bank is given that spring input (so the firmware's spring encoder, the sensed torque and
+the friction's stop force see the spring's true deflection) and a deflection rate of 0 while
+the play is open (the rubber is not deflected).
 """
 
 from __future__ import annotations
@@ -100,9 +109,15 @@ class MujocoCoupling:
         d = self.data
         qm, qo = d.qpos[self.motor_qpos], d.qpos[self.output_qpos]
         vm, vo = d.qvel[self.motor_dofs], d.qvel[self.output_dofs]
-        tau = self.bank.step(step, qm, vm, qo, vo)
+        inertia, friction, stiffness, damping, low, high = self.drive
+        if low.any() or high.any():  # the gear's play: the spring's input, as the kernel's
+            inp = np.array([_spring_input(*a) for a in zip(qm, qo, low, high, strict=True)])
+            engaged = ((low == 0) & (high == 0)) | (inp != qo)
+            tau = self.bank.step(step, inp, vm, qo, vo, np.where(engaged, vm - vo, 0.0))
+            qm = inp
+        else:
+            tau = self.bank.step(step, qm, vm, qo, vo)
         h = self.bank.hysteresis_torque
-        inertia, friction, stiffness, damping = self.drive
         motor_side = tau - h
         spring = stiffness * (qm - qo)
         spring += damping * (vm - vo)
@@ -164,14 +179,27 @@ class MujocoCoupling:
         return self.data.qpos[self.output_qpos].copy()
 
 
+def _spring_input(motor_angle, output_angle, low, high):
+    """:func:`.kernel.spring_input` in Python (the same arithmetic)."""
+    if low == 0.0 and high == 0.0:
+        return motor_angle
+    d = motor_angle - output_angle
+    if d > high:
+        return output_angle + (d - high)
+    if d < low:
+        return output_angle + (d - low)
+    return output_angle
+
+
 def _drive_table(model, data, motor_dofs, output_dofs, names) -> np.ndarray:
-    """(4, n): each motor side's inertia, Coulomb friction, spring stiffness and damping.
+    """(6, n): each motor side's inertia, Coulomb friction, spring stiffness and damping, and
+    the spring's dead band (the gear's play: lowest and highest deflection without torque).
 
     The spring is the fixed tendon that joins the motor-side hinge (+1) to the output (-1).
     """
     import mujoco
 
-    table = np.zeros((4, len(motor_dofs)))
+    table = np.zeros((6, len(motor_dofs)))
     mujoco.mj_forward(model, data)  # the mass matrix, for the motor side's inertia
     mass_matrix = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, mass_matrix)
@@ -197,12 +225,18 @@ def _drive_table(model, data, motor_dofs, output_dofs, names) -> np.ndarray:
                 f"no spring for {name!r}: a fixed tendon of coefficients +1 on the motor-side "
                 "hinge and -1 on the output hinge"
             )
-        if np.any(model.tendon_lengthspring[spring] != 0):
-            raise ValueError(f"the spring of {name!r} must be at rest at zero deflection")
+        low, high = (float(v) for v in model.tendon_lengthspring[spring])
+        if not low <= 0.0 <= high:
+            raise ValueError(
+                f"the spring of {name!r} must be at rest at zero deflection (its dead band, "
+                f"the gear's play, must hold 0), got springlength {low:g} {high:g}"
+            )
         table[:, j] = (
             mass_matrix[dof, dof],  # armature and the rotor body's own inertia
             model.dof_frictionloss[dof],
             model.tendon_stiffness[spring],
             model.tendon_damping[spring],
+            low,
+            high,
         )
     return table

@@ -40,7 +40,10 @@ from .._numba import AVAILABLE, njit  # noqa: F401  (AVAILABLE: read by the user
  B_I2_TRUE, B_I2_SENSED, B_TAU, B_SPRING, B_EFF_BASE, B_EFF_OFF, B_P_TO_EFFORT, B_V_TO_EFFORT,
  B_V_TO_PWM, B_P_TO_PWM, B_DIRECT, B_PWM_DIRECT, B_POWERED, B_CURRENT_LIMIT, B_NEG_CURRENT_LIMIT,
  B_INV_RESISTANCE, B_POS_TARGET, B_VEL_TARGET, B_EFFORT_LOOP_OFF, B_T_WINDING, B_T_HOUSING,
- B_E_WINDING, B_E_HOUSING, B_SENSED_HOUSING, B_COUNT) = range(39)  # fmt: skip
+ B_E_WINDING, B_E_HOUSING, B_SENSED_HOUSING, B_SPRING_RATE, B_COUNT) = range(40)  # fmt: skip
+# (B_MOTOR_ANGLE is the spring's input; B_SPRING_RATE the rate of the spring's deflection, which
+# feeds the rubber's hysteresis: motor-side minus output velocity, or 0 while the gear's play
+# is open; see tick_mujoco)
 
 # rows of L: gains (as pid.GAIN_FIELDS, then derived), then the loop state
 (L_KP, L_KI, L_KD, L_FF, L_DEAD_ZONE, L_I_CLAMP, L_PUNCH, L_MIN_TARGET, L_MAX_TARGET,
@@ -265,7 +268,7 @@ def _electrics(B, C):
         B[B_CURRENT, j] = current
         B[B_I2_TRUE, j] += current * current
         h = B[B_HYSTERESIS, j] * decay
-        h += gain * (mv - B[B_OUT_VEL, j])
+        h += gain * B[B_SPRING_RATE, j]
         B[B_HYSTERESIS, j] = h
         tau = kt_eff * current
         B[B_TAU, j] = tau
@@ -458,8 +461,9 @@ def _tick(dt, mode, B, L, F, C, I, noise, work):
 
 @njit(cache=True)
 def tick_arrays(dt, mode, B, L, F, C, I, noise, work, x):
-    """One bank step from state arrays ``x`` (4, n): motor angle, motor velocity, output
-    angle, output velocity (read in ``FULL`` mode only). Returns a status (``OK``, ...)."""
+    """One bank step from state arrays ``x`` (5, n): the spring's input angle (the motor side),
+    the motor-side velocity, output angle, output velocity, and the rate of the spring's
+    deflection (read in ``FULL`` mode only). Returns a status (``OK``, ...)."""
     if mode == FULL and not (0.0 < dt <= C[C_TICK_TOL]):
         return BAD_DT  # before reading: a rejected step changes nothing
     n = B.shape[1]
@@ -469,11 +473,33 @@ def tick_arrays(dt, mode, B, L, F, C, I, noise, work, x):
             B[B_MOTOR_VEL, j] = x[1, j]
             B[B_OUT_ANGLE, j] = x[2, j]
             B[B_OUT_VEL, j] = x[3, j]
+            B[B_SPRING_RATE, j] = x[4, j]
     return _tick(dt, mode, B, L, F, C, I, noise, work)
 
 
 # rows of the ``drive`` array of tick_mujoco: what MuJoCo's model says of each motor side
-DRIVE_INERTIA, DRIVE_FRICTION, DRIVE_STIFFNESS, DRIVE_DAMPING, DRIVE_COUNT = range(5)
+# (the gear's play: the spring's dead band, lowest and highest deflection without torque)
+(DRIVE_INERTIA, DRIVE_FRICTION, DRIVE_STIFFNESS, DRIVE_DAMPING, DRIVE_PLAY_LOW, DRIVE_PLAY_HIGH,
+ DRIVE_COUNT) = range(7)  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def spring_input(motor_angle, output_angle, low, high):
+    """The spring's input angle when the gear's play lets the motor side move within
+    ``[low, high]`` of the output without deflecting the spring (``low <= 0 <= high``).
+
+    The spring's input (the gear output) is light: inside the play it follows the output (no
+    torque); beyond it the spring deflects by the motor side's angle past the play's edge. With
+    no play (``low == high == 0``) it is the motor side itself, bit for bit.
+    """
+    if low == 0.0 and high == 0.0:
+        return motor_angle
+    d = motor_angle - output_angle
+    if d > high:
+        return output_angle + (d - high)
+    if d < low:
+        return output_angle + (d - low)
+    return output_angle
 
 
 @njit(cache=True)
@@ -498,8 +524,10 @@ def tick_mujoco(dt, mode, B, L, F, C, I, noise, work, qpos, qvel, qfrc, idx, dri
     """One bank step reading MuJoCo's ``qpos``/``qvel`` and writing ``qfrc_applied``.
 
     ``idx`` (4, n): the motor-side hinges' qpos and dof addresses, then the output hinges'.
-    ``drive`` (``DRIVE_COUNT``, n): each motor side's inertia, Coulomb friction, and the
-    stiffness and damping of its spring (see :class:`MujocoCoupling`).
+    ``drive`` (``DRIVE_COUNT``, n): each motor side's inertia, Coulomb friction, the stiffness
+    and damping of its spring, and the gear's play, the spring's dead band (see
+    :class:`MujocoCoupling`). With play, the firmware senses the spring's input
+    (:func:`spring_input`) and the spring pushes the motor side only beyond the play.
     ``mode``: ``FULL`` (read the state, run the firmware when a tick is due, the electrics)
     or ``FIRMWARE_ONLY`` (one firmware tick on the state last read).
     When the electrics ran, writes the generalised forces of :meth:`MujocoCoupling.apply`:
@@ -515,10 +543,17 @@ def tick_mujoco(dt, mode, B, L, F, C, I, noise, work, qpos, qvel, qfrc, idx, dri
     n = B.shape[1]
     if mode == FULL:
         for j in range(n):
-            B[B_MOTOR_ANGLE, j] = qpos[idx[0, j]]
-            B[B_MOTOR_VEL, j] = qvel[idx[1, j]]
-            B[B_OUT_ANGLE, j] = qpos[idx[2, j]]
-            B[B_OUT_VEL, j] = qvel[idx[3, j]]
+            qm, qo = qpos[idx[0, j]], qpos[idx[2, j]]
+            vm, vo = qvel[idx[1, j]], qvel[idx[3, j]]
+            low, high = drive[DRIVE_PLAY_LOW, j], drive[DRIVE_PLAY_HIGH, j]
+            inp = spring_input(qm, qo, low, high)
+            B[B_MOTOR_ANGLE, j] = inp
+            B[B_MOTOR_VEL, j] = vm
+            B[B_OUT_ANGLE, j] = qo
+            B[B_OUT_VEL, j] = vo
+            # the rubber deflects only while the play is closed
+            engaged = (low == 0.0 and high == 0.0) or inp != qo
+            B[B_SPRING_RATE, j] = vm - vo if engaged else 0.0
     status = _tick(dt, mode, B, L, F, C, I, noise, work)
     if status == OK or status == NOT_FINITE:
         for j in range(n):

@@ -11,6 +11,25 @@ world's y axis; the load hangs on the output:
   (-z) at output angle 0, under gravity.
 
 The stand is a backend of :class:`seasnake_edu.sim.Group`; ``stand.group`` is a group of one.
+
+The geartrain's two nonlinearities act in the stand's physics, each a keyword:
+
+- ``backlash`` (rad, :attr:`GearSpec.backlash <seasnake_edu.specs.actuator.GearSpec.backlash>`):
+  the play between the geartrain and the spring's input. The spring is a dead-band spring
+  (a MuJoCo tendon with ``springlength="-b/2 b/2"``): within the play the motor side turns
+  without deflecting the spring and the output floats free of the motor; beyond it the spring
+  deflects by the excess. The spring's encoder sits after the play, so the sensed deflection
+  and effort are the spring's own (see :class:`~seasnake_edu.actuator.MujocoCoupling`).
+- ``stiction`` (N·m, :attr:`GearSpec.coulomb_friction
+  <seasnake_edu.specs.actuator.GearSpec.coulomb_friction>`): the gear's Coulomb friction with
+  stiction, at the motor side, inside the torque loop. The torque loop hides most of it from
+  a position loop closed around it: with HEBI's effort gains a stuck motor side leaves a
+  torque error of about a sixth of the friction, so a position loop of gain ``kp`` stops
+  short by about ``stiction / (6 kp)``.
+
+With play and little damping a stiff position loop rings on (a limit cycle); a dead zone
+stops it, punch removes the error stiction leaves (Lab 4, ``course/notes/04_firmware_control.md``).
+:meth:`TestStand.hold` holds the output as a hand would (for windup experiments).
 """
 
 from __future__ import annotations
@@ -32,11 +51,22 @@ _SIZES = {
     "mass": 0.2,
     "length": 0.15,
 }
+# The loads' sizes a caller may choose: name -> (lowest, highest allowed). The ranges keep the
+# stand physical and its 1 kHz step stable (the lightest output with the stiffest spring) and
+# the loads of a bench: a flywheel up to 1 kg·m², a pendulum up to 5 kg on an arm up to 1 m.
+SIZE_RANGES = {
+    "output_inertia": (2e-5, 0.05),
+    "inertia": (1e-4, 1.0),
+    "mass": (0.01, 5.0),
+    "length": (0.02, 1.0),
+}
 
 
 # Drivetrain parameters a grader (or a curious student) can set on the stand, each a keyword
 # of TestStand: name -> (spec part, spec field, lowest, highest allowed). The ranges keep the
 # model physical and stable at the 1 kHz step; each is checked with a ValueError naming it.
+# backlash (the play, up to 0.05 rad = 2.9 deg) and stiction (up to 1 N·m at the gear output)
+# act in the physics (see the module's docstring).
 PARAMETERS = {
     "spring_stiffness": ("spring", "stiffness", 4.0, 40.0),
     "maxwell_stiffness": ("spring", "maxwell_stiffness", 0.0, 20.0),
@@ -44,6 +74,8 @@ PARAMETERS = {
     "encoder_noise": ("encoder", "noise", 0.0, 0.01),
     "backlash": ("gear", "backlash", 0.0, 0.05),
     "stiction": ("gear", "coulomb_friction", 0.0, 1.0),
+    # the firmware's stored spring constant (effort = it x deflection), apart from the true one
+    "firmware_spring_constant": ("spring", "calibration", 4.0, 40.0),
 }
 
 
@@ -81,7 +113,7 @@ def drivetrain_with(drivetrain, **parameters):
     return dataclasses.replace(drivetrain, **changes)
 
 
-def _mjcf(load, sizes, params, dt):
+def _mjcf(load, sizes, params, dt, play=0.0):
     m, s = params["motor"], params["spring"]
     out_i = sizes["output_inertia"]
     extra = ""
@@ -94,12 +126,15 @@ def _mjcf(load, sizes, params, dt):
             f'diaginertia="1e-7 1e-7 1e-7"/><geom type="sphere" size="0.01" contype="0" '
             f'conaffinity="0"/></body>'
         )
-    equality = ""
-    if load == "locked":
-        equality = (
-            '<equality><joint joint1="output" polycoef="0 0 0 0 0" '
-            'solref="0.002 1" solimp="0.99 0.999 0.001"/></equality>'
-        )
+    # the lock of a "locked" output; on the other loads the hand of TestStand.hold, off until
+    # it grips (an inactive constraint adds nothing to the physics)
+    active = "true" if load == "locked" else "false"
+    equality = (
+        f'<equality><joint name="hold" joint1="output" polycoef="0 0 0 0 0" active="{active}" '
+        'solref="0.002 1" solimp="0.99 0.999 0.001"/></equality>'
+    )
+    # the gear's play: the spring pulls only beyond it (a dead-band tendon spring)
+    dead_band = f'springlength="{-play / 2!r} {play / 2!r}"' if play > 0 else ""
     return f"""
 <mujoco model="sea_test_stand">
   <compiler angle="radian" autolimits="true"/>
@@ -121,7 +156,7 @@ def _mjcf(load, sizes, params, dt):
   </worldbody>
   <tendon>
     <fixed name="spring" stiffness="{s["stiffness"]}" damping="{s["damping"]}"
-           range="{s["range"][0]} {s["range"][1]}">
+           range="{s["range"][0]} {s["range"][1]}" {dead_band}>
       <joint joint="motor" coef="1"/>
       <joint joint="output" coef="-1"/>
     </fixed>
@@ -144,17 +179,23 @@ class TestStand:
     feedback_frequency, command_lifetime, realtime
         Passed to :class:`seasnake_edu.sim.Group`.
     **options
-        Sizes of the load: ``output_inertia`` (kg·m², default 7e-5), ``inertia`` (flywheel,
-        0.01 kg·m²), ``mass`` (0.2 kg) and ``length`` (0.15 m) of the pendulum; and the
-        drivetrain's :data:`PARAMETERS` (``spring_stiffness``, ``maxwell_stiffness``,
-        ``relaxation_time``, ``encoder_noise``, ``backlash``, ``stiction``), each within its
-        range, replacing the value of ``drivetrain`` (so a grader can hide them).
+        Sizes of the load, each within its range of :data:`SIZE_RANGES`: ``output_inertia``
+        (kg·m², default 7e-5), ``inertia`` (flywheel, 0.01 kg·m²), ``mass`` (0.2 kg) and
+        ``length`` (0.15 m) of the pendulum; and the drivetrain's :data:`PARAMETERS`
+        (``spring_stiffness``, ``maxwell_stiffness``, ``relaxation_time``, ``encoder_noise``,
+        ``backlash``, ``stiction``, ``firmware_spring_constant``), each within its range,
+        replacing the value of ``drivetrain`` (so a grader can hide them).
 
     Notes
     -----
     As on the hardware, targets expire after the group's ``command_lifetime`` (250 ms by
     default) and the module goes limp: a control loop sends its command every cycle (or sets
     ``stand.group.command_lifetime = 0``).
+
+    ``stand.group`` logs like any group of the simulator (``start_log``/``stop_log``). The
+    stand is also a robot of one module, ``SA01`` of family ``SEA-Snake``, for
+    :class:`seasnake_edu.sim.Lookup`: :func:`seasnake_edu.sim.start_stand` puts it on the
+    simulated network, and ``close()`` takes it off.
 
     Examples
     --------
@@ -178,7 +219,8 @@ class TestStand:
                  drivetrain=SEA_SNAKE_DRIVETRAIN, **options):  # fmt: skip
         import mujoco
 
-        from ..sim.group import Group
+        from ..sim.robot import mac_address
+        from ..sim.simgroup import SimGroup
 
         if load not in LOADS:
             raise ValueError(f"load must be one of {LOADS}, got {load!r}")
@@ -192,14 +234,12 @@ class TestStand:
         drivetrain = drivetrain_with(
             drivetrain, **{k: v for k, v in options.items() if k in PARAMETERS}
         )
-        self.sizes = {**_SIZES, **sizes}
-        for name, value in self.sizes.items():
-            if not (isinstance(value, numbers.Real) and np.isfinite(value) and value > 0):
-                raise ValueError(f"size {name} must be a positive number, got {value!r}")
+        self.sizes = {**_SIZES, **{k: check_range(k, v, *SIZE_RANGES[k]) for k, v in sizes.items()}}
         self.load = load
         self.dt = 1.0 / drivetrain.firmware_rate
         self.params = mujoco_joint_params(module, drivetrain)
-        self.model = mujoco.MjModel.from_xml_string(_mjcf(load, self.sizes, self.params, self.dt))
+        xml = _mjcf(load, self.sizes, self.params, self.dt, play=drivetrain.gear.backlash)
+        self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         self.bank = ActuatorBank(1, module=module, drivetrain=drivetrain, seed=seed, noise=noise)
         self._qm = self.model.jnt_qposadr[self.model.joint("motor").id]
@@ -212,8 +252,46 @@ class TestStand:
         self.size = 1
         self.names = ["SA01"]
         self.family = "SEA-Snake"
-        self.group = Group(self, feedback_frequency=feedback_frequency,
-                           command_lifetime=command_lifetime, realtime=realtime)  # fmt: skip
+        self.macs = [mac_address(seed, 0)]
+        self.closed = False
+        self._group_options = {
+            "feedback_frequency": feedback_frequency,
+            "command_lifetime": command_lifetime,
+            "realtime": realtime,
+        }
+        self.group = SimGroup(self, **self._group_options)
+
+    # -- on the simulated network (seasnake_edu.sim.Lookup) ------------------------
+    def make_group(self, indices=None, feedback_frequency=None, command_lifetime=None,
+                   realtime=None):  # fmt: skip
+        """A new group of the stand's one module (what :class:`~seasnake_edu.sim.Lookup`
+        returns); the defaults are the stand's. ``indices`` may only be ``[0]``."""
+        from ..sim.simgroup import SimGroup
+
+        if self.closed:
+            raise RuntimeError("this test stand was closed")
+        if indices is not None and [int(i) for i in indices] != [0]:
+            raise ValueError(f"the test stand has one module (index 0), got indices {indices}")
+        given = {
+            "feedback_frequency": feedback_frequency,
+            "command_lifetime": command_lifetime,
+            "realtime": realtime,
+        }
+        options = {k: v if given[k] is None else given[k] for k, v in self._group_options.items()}
+        return SimGroup(self, **options)
+
+    def close(self) -> None:
+        """Take the stand off the simulated network: Lookup no longer finds it."""
+        from ..sim.lookup import _unregister
+
+        self.closed = True
+        _unregister(self)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     # -- backend protocol ----------------------------------------------------------
     @property
@@ -245,20 +323,65 @@ class TestStand:
     def info(self) -> dict:
         return self.bank.info()
 
+    # -- a hand on the load (simulator only) -----------------------------------------
+    def hold(self, angle: float | None = None) -> None:
+        """Hold the output still, as a hand on the load would (simulator only).
+
+        ``angle`` (rad): where to hold it; default where it is. The hand is a stiff joint
+        constraint, as the ``"locked"`` load's clamp (whose output is held at 0 always);
+        :meth:`release` lets go. On a module, a hand or a clamp on the output does this.
+
+        Examples
+        --------
+        >>> from seasnake_edu.actuator import TestStand
+        >>> stand = TestStand("inertia", noise=False)
+        >>> stand.hold(0.2)
+        >>> stand.advance(0.2)
+        >>> round(stand.truth()["output_angle"], 3)
+        0.2
+        >>> stand.release()
+        """
+        if self.load == "locked":
+            raise ValueError("the locked load is clamped at 0 for good: it cannot be held")
+        if angle is None:
+            angle = float(self.data.qpos[self._qo])
+        angle = check_range("angle", angle, -np.pi, np.pi)
+        eq = self.model.equality("hold").id
+        self.model.eq_data[eq, 0] = angle  # joint1 = polycoef[0]: the angle it is held at
+        self.data.eq_active[eq] = 1
+
+    def release(self) -> None:
+        """Let go of the output held by :meth:`hold` (simulator only)."""
+        if self.load == "locked":
+            raise ValueError("the locked load is clamped at 0 for good: it cannot be released")
+        self.data.eq_active[self.model.equality("hold").id] = 0
+
+    @property
+    def held(self) -> bool:
+        """Whether the output is held (by :meth:`hold`, or by the clamp of a locked load)."""
+        return bool(self.data.eq_active[self.model.equality("hold").id])
+
     # -- ground truth --------------------------------------------------------------
     def truth(self) -> dict:
-        """True state: output and motor-side angles and velocities, spring torque, heat.
+        """True state at the instant of the latest feedback sample: output and motor-side
+        angles and velocities, spring torque, heat.
 
+        As with :meth:`seasnake_edu.sim.SimulatedRobot.truth`, the sample is taken at the start
+        of the last 1 ms tick (``time``, one tick before :attr:`time`), where the firmware read
+        its encoders: a feedback's ``deflection`` compares with this ``deflection`` directly.
         ``deflection`` is HEBI's (motor side - output) and ``spring_torque`` the torque the
-        spring delivers to the output, hysteresis included.
+        spring delivers to the output, hysteresis included (the lock's torque on a ``"locked"``
+        output at rest: what a torque cell on the clamp reads). With the gear's play
+        (``backlash``), ``motor_angle`` is the spring's input, after the play: the motor side
+        may be up to half the play away from it, and ``deflection`` is the spring's own.
         """
-        d = self.data
-        qm, qo = float(d.qpos[self._qm]), float(d.qpos[self._qo])
-        vm, vo = float(d.qvel[self._vm]), float(d.qvel[self._vo])
+        state = self.bank._state  # what the firmware sensed at the sample instant
+        qm, qo = float(state["motor_angle"][0]), float(state["output_angle"][0])
+        vm, vo = float(state["motor_velocity"][0]), float(state["output_velocity"][0])
         k = self.bank.drivetrain.spring.stiffness
         t = self.bank.truth()
         return {
-            "time": self.time,
+            "time": max(self._steps - 1, 0) * self.dt,
             "output_angle": qo,
             "output_velocity": vo,
             "motor_angle": qm,

@@ -36,6 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from .. import gaits
     from ..description import snake, trans
     from ..kinematics import SnakeKinematics, in_virtual_chassis, virtual_chassis_sequence
+    from ..specs import SEA_SNAKE_MODULE
     from ..viz import OfflineViewer, RobotScene
     from ..viz.figures import shape_figure
 
@@ -72,7 +73,17 @@ def run(args: argparse.Namespace) -> int:
         scene.set_pose(link_frames[0], world[0], {"virtual_chassis": chassis[0]})
         scene.record(animation, link_frames, world=world, extra=extra)
     viewer.visualizer.set_animation(animation, play=True, repetitions=1000)
-    viewer.set_camera(position=(1.4, -1.2, 1.0), target=(0.0, 0.0, 0.0))
+    # Frame both copies over the whole animation, with the floor just under the lower one.
+    origins = np.array([[f[n][:3, 3] for n in robot.module_names] for f in link_frames])
+    points = np.concatenate(
+        [
+            np.einsum("tij,tnj->tni", np.asarray(world)[:, :3, :3], origins)
+            + np.asarray(world)[:, None, :3, 3]
+            for world in (head_world, chassis_world)
+        ]
+    ).reshape(-1, 3)
+    radius = SEA_SNAKE_MODULE.diameter / 2
+    viewer.frame(points, ground=float(points[:, 2].min() - radius))
     html_path = viewer.save(args.out / f"snake_{gait.name}.html")
 
     fig = shape_figure(

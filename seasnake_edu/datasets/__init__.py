@@ -1,4 +1,5 @@
-"""Trials of the snake for the estimator: synthetic ones, and motion capture from the simulator.
+"""Trials for the estimators: the snake's (synthetic, and motion capture from the simulator),
+and one module's IMU rocked by hand (:func:`tilt_trial`).
 
 Examples
 --------
@@ -8,12 +9,13 @@ Examples
 (16, 0.02)
 """
 
-from .synthetic import GAITS, SensorNoise, synthetic_trial, trial_names
+from .imu import ImuTrial, tilt_trial
+from .synthetic import GAITS, SensorNoise, random_synthetic_trial, synthetic_trial, trial_names
 from .trial import Trial
 
 
 def __getattr__(name):  # the simulator is imported only when a recording is asked for
-    if name in ("mocap_trial", "mocap_trial_names"):
+    if name in ("mocap_trial", "mocap_trial_names", "record_group"):
         from . import recording
 
         return getattr(recording, name)
@@ -22,10 +24,14 @@ def __getattr__(name):  # the simulator is imported only when a recording is ask
 
 __all__ = [
     "Trial",
+    "ImuTrial",
+    "tilt_trial",
     "synthetic_trial",
+    "random_synthetic_trial",
     "trial_names",
     "GAITS",
     "SensorNoise",
     "mocap_trial",
     "mocap_trial_names",
+    "record_group",
 ]

@@ -23,13 +23,13 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..estimation import quaternion as quat
 from ..estimation.chain import angular_rate, chain_frames, virtual_chassis_fast
-from .trial import Trial, gait_trial_names, parse_gait_trial_name
+from .trial import PAUSE, Trial, gait_trial_names, parse_gait_trial_name
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -108,7 +108,13 @@ class _Scenario:
 
     def __init__(self, gait_names, speed, n, duration, seed):
         rng = np.random.default_rng(seed)
-        self.gaits = [GAITS[g] for g in gait_names]
+        moving = [g for g in gait_names if g != PAUSE]
+        # A pause holds the first gait's shape at time 0 (its waves stand still) and does
+        # not move the body through the world.
+        first = GAITS[moving[0]]
+        still = replace(first, freq_dorsal=0.0, freq_lateral=0.0, velocity=(0.0, 0.0), yaw_rate=0.0)
+        self.gaits = [still if g == PAUSE else GAITS[g] for g in gait_names]
+        self.still = np.array([g == PAUSE for g in gait_names], dtype=float)
         self.speed, self.n = speed, n
         self.segment = duration / len(self.gaits)
         self.lag = 0.04  # s, the joints trail their commands
@@ -116,6 +122,7 @@ class _Scenario:
         self.yaw0 = rng.uniform(-np.pi, np.pi)
         self.wobble_phase = rng.uniform(0, 2 * np.pi, 6)
         self.flip = False
+        self._grid_weights = {}
 
     def weights(self, t):
         return _smooth_weights(t, self.gaits, self.segment)
@@ -137,9 +144,11 @@ class _Scenario:
         yaw = self.yaw0 + self._integral(t, yaw_rates)
         f = 1.4 * np.pi * self.speed
         ph = self.wobble_phase
-        yaw = yaw + 0.04 * np.sin(0.5 * f * t + ph[0])
-        roll = 0.06 * np.sin(f * t + ph[1])
-        pitch = 0.04 * np.sin(f * t + ph[2])
+        # The gait's wobble fades while the snake pauses.
+        moving = 1.0 - self.weights(t) @ self.still if self.still.any() else 1.0
+        yaw = yaw + 0.04 * moving * np.sin(0.5 * f * t + ph[0])
+        roll = 0.06 * moving * np.sin(f * t + ph[1])
+        pitch = 0.04 * moving * np.sin(f * t + ph[2])
         Rz = _rot(2, yaw)
         R = Rz @ _rot(1, pitch) @ _rot(0, roll)
         if self.flip:
@@ -157,9 +166,9 @@ class _Scenario:
         )
         o = o + np.stack(
             [
-                0.02 * np.sin(f * t + ph[3]),
-                0.02 * np.sin(f * t + ph[4]),
-                0.004 * np.sin(2 * f * t + ph[5]),
+                0.02 * moving * np.sin(f * t + ph[3]),
+                0.02 * moving * np.sin(f * t + ph[4]),
+                0.004 * moving * np.sin(2 * f * t + ph[5]),
             ],
             axis=1,
         )
@@ -167,8 +176,11 @@ class _Scenario:
 
     def _integral(self, t, rates):
         # ∫_0^t Σ_k w_k(s) r_k ds by the trapezoid rule on a fine grid, interpolated.
-        grid = np.linspace(-1.0, max(float(np.max(t)), 0.0) + 1.0, 20001)
-        g = self.weights(grid) @ rates
+        end = max(float(np.max(t)), 0.0) + 1.0
+        grid = np.linspace(-1.0, end, 20001)
+        if end not in self._grid_weights:  # the same grids come back for every integral
+            self._grid_weights[end] = self.weights(grid)
+        g = self._grid_weights[end] @ rates
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(grid))])
         cum -= np.interp(0.0, grid, cum)
         return np.interp(t, grid, cum)
@@ -186,17 +198,38 @@ def _rot(axis, angle):
     return R
 
 
+def _continuous_chassis(p):
+    """The virtual chassis of a sequence of shapes (T, N, 3), each frame's axis signs kept
+    continuous with the frame before (as ``virtual_chassis_fast(p[k], previous=frame k-1)``
+    along the sequence, computed at once: the sign of each axis is the running product of
+    the signs between consecutive frames)."""
+    V, c = virtual_chassis_fast(p)  # every frame with the sign rules of a first frame
+    X = p - c[:, None]
+    s = np.sqrt(np.clip(np.linalg.eigvalsh(np.swapaxes(X, 1, 2) @ X), 0, None))  # ascending
+    scale = np.maximum(s[:, 2], 1e-12)
+    if np.any(s[:, 1] - s[:, 0] <= 1e-4 * scale) or np.any(s[:, 2] - s[:, 1] <= 1e-4 * scale):
+        # equal spreads somewhere: the frame there depends on the one before, frame by frame
+        Rb = np.empty((len(p), 3, 3))
+        prev = None
+        for k in range(len(p)):
+            prev = virtual_chassis_fast(p[k : k + 1], prev)[0][0]
+            Rb[k] = prev
+        return Rb, c
+    out = V.copy()
+    for axis in (0, 1):
+        step = np.sign(np.einsum("ti,ti->t", V[1:, :, axis], V[:-1, :, axis]))
+        step[step == 0] = 1.0
+        out[1:, :, axis] *= np.cumprod(step)[:, None]
+    out[:, :, 2] = np.cross(out[:, :, 0], out[:, :, 1])
+    return out, c
+
+
 def module_world_poses(scenario, t, previous=None):
     """World rotations (T, N, 3, 3) and positions (T, N, 3) of the modules, the body frames used."""
     theta = scenario.true_angles(t)
     R, p = chain_frames(theta)
     if previous is None:  # a continuous virtual chassis along the sequence
-        Rb = np.empty((len(t), 3, 3))
-        prev = None
-        for k in range(len(t)):
-            prev = virtual_chassis_fast(p[k : k + 1], prev)[0][0]
-            Rb[k] = prev
-        c = p.mean(axis=1)
+        Rb, c = _continuous_chassis(p)
     else:
         Rb, c = virtual_chassis_fast(p, previous)
     Rw, o = scenario.body_pose(t)
@@ -240,7 +273,8 @@ def synthetic_trial(name, seed=0, duration=60.0, dt=0.02, n_modules=16, noise=No
         A gait (``"sidewind_right"``, ``"sidewind_left"``, ``"slither"``,
         ``"turn_cw"``, ``"turn_ccw"``), optionally with ``"_slow"`` or
         ``"_fast"``; or ``"mixed"`` / ``"mixed_fast"``: all five in turn with
-        smooth transitions, as in the report's motion-capture trials.
+        smooth transitions, as in the report's motion-capture trials; or gaits
+        joined by ``+`` (``"slither+pause+turn_cw"``), ``"pause"`` holding still.
     seed : int
     duration, dt : float
         Length and feedback period, s.
@@ -339,3 +373,82 @@ def ideal_imu(name, t, seed=0, n_modules=16, duration=60.0):
         "origin_accel": (os_[3] - 2 * os_[2] + os_[1]) / h**2,
         "body_in_head": Rb,
     }
+
+
+def head_rate_max(trial) -> float:
+    """The largest angular speed (rad/s) of the head between two samples of a trial.
+
+    A synthetic trial prescribes a smooth motion of the virtual chassis; where the shape
+    passes close to equal spreads (at some changes of gait, slithering's above all) the
+    chassis turns fast within the robot, so the robot itself spins in the world: the
+    head turns tens of degrees in one sample, which no snake does. This measures it.
+
+    Examples
+    --------
+    >>> trial = synthetic_trial("sidewind_right", duration=2.0)
+    >>> head_rate_max(trial) < 3.0   # rad/s: the head swings with the gait, no more
+    True
+    """
+    q = trial.true_head_orientation
+    dot = np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=1)), 0.0, 1.0)
+    return float(2 * np.arccos(dot).max() / trial.dt) if len(q) > 1 else 0.0
+
+
+def random_synthetic_trial(
+    rng,
+    duration=6.0,
+    n_modules=(10, 12, 14),
+    gaits=(2, 2),
+    pause=0.3,
+    dt=0.02,
+    max_head_rate=8.0,
+) -> Trial:
+    """A synthetic trial with a random gait mix, module count and seed: a grader's hidden case.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Draws everything (a grader passes its hidden generator).
+    duration, dt : float
+        Length and feedback period, s.
+    n_modules : sequence of int
+        Module counts to choose from.
+    gaits : (int, int)
+        Least and most gaits in the mix (drawn from :data:`GAITS` without repeats,
+        in random order).
+    pause : float
+        Probability that a pause (the snake holding still) is put in the mix, after
+        its first gait.
+    max_head_rate : float
+        Draws whose head turns faster than this (rad/s, :func:`head_rate_max`) at some
+        sample are drawn again (up to 100 times): the gait changes that make the synthetic
+        robot spin are left out. A real snake's head turns at a few rad/s at most.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> trial = random_synthetic_trial(np.random.default_rng(3), duration=2.0)
+    >>> trial.n_modules in (10, 12, 14), "+" in trial.name, head_rate_max(trial) <= 8.0
+    (True, True, True)
+    """
+    lo, hi = gaits
+    if not 1 <= lo <= hi <= len(GAITS):
+        raise ValueError(f"gaits must be (least, most) within 1..{len(GAITS)}, got {gaits!r}")
+    for _ in range(100):
+        names = list(rng.choice(sorted(GAITS), size=int(rng.integers(lo, hi + 1)), replace=False))
+        if rng.random() < pause:
+            names.insert(1, PAUSE)
+        if len(names) == 1:  # a one-gait "mix" is named as the gait itself
+            names.append(names[0])
+        trial = synthetic_trial(
+            "+".join(map(str, names)),
+            seed=int(rng.integers(2**31)),
+            duration=duration,
+            dt=dt,
+            n_modules=int(rng.choice(n_modules)),
+        )
+        if head_rate_max(trial) <= max_head_rate:
+            return trial
+    raise ValueError(
+        f"no draw of 100 kept the head below {max_head_rate} rad/s; raise max_head_rate"
+    )

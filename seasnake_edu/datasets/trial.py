@@ -125,6 +125,44 @@ class Trial:
         info = dict(self.info, flipped_imus=list(map(int, modules)))
         return replace(self, accelerometer=acc, gyro=gyr, info=info)
 
+    def with_corrupted_imus(self, corruption: dict) -> Trial:
+        """IMUs corrupted throughout, module by module (numbered from 1).
+
+        ``corruption`` maps a module to ``"sign_flip"`` (accelerometer and gyro negated,
+        the report's Table 4.5) or ``"stuck"`` (both repeat the module's first complete
+        reading, as a sensor that stopped updating; lost packets stay lost).
+
+        Examples
+        --------
+        >>> from seasnake_edu.datasets import synthetic_trial
+        >>> t = synthetic_trial("slither", duration=0.5).with_corrupted_imus({2: "stuck"})
+        >>> bool(np.all(t.gyro[:, 1] == t.gyro[0, 1]) or np.isnan(t.gyro[:, 1]).any())
+        True
+        """
+        modes = ("sign_flip", "stuck")
+        if not isinstance(corruption, dict):
+            raise TypeError(f"corruption must be a dict of module -> mode, got {corruption!r}")
+        for module, mode in corruption.items():
+            if mode not in modes:
+                raise ValueError(f"module {module}: corruption {mode!r}; allowed: {modes}")
+        acc, gyr = self.accelerometer.copy(), self.gyro.copy()
+        for module, mode in corruption.items():
+            (i,) = self._modules([module])
+            if mode == "sign_flip":
+                acc[:, i] *= -1
+                gyr[:, i] *= -1
+                continue
+            ok = np.isfinite(acc[:, i]).all(axis=1) & np.isfinite(gyr[:, i]).all(axis=1)
+            if not ok.any():
+                continue
+            first = int(np.argmax(ok))
+            here = np.isfinite(acc[:, i, 0])
+            acc[here, i] = acc[first, i]
+            here = np.isfinite(gyr[:, i, 0])
+            gyr[here, i] = gyr[first, i]
+        info = dict(self.info, corrupted_imus={int(k): v for k, v in corruption.items()})
+        return replace(self, accelerometer=acc, gyro=gyr, info=info)
+
     def with_imus_only(self, n_imus: int) -> Trial:
         """Only the first ``n_imus`` modules' IMUs kept (from the head back; Fig. 4.9)."""
         if not 0 <= n_imus <= self.n_modules:
@@ -167,12 +205,35 @@ def gait_trial_names(gaits, speeds) -> list[str]:
     return [g if not s else f"{g}_{s}" for g in gaits for s in speeds] + ["mixed", "mixed_fast"]
 
 
+PAUSE = "pause"
+"""In a mix of gaits (``"sidewinding+pause+slithering"``), the snake holding still in a
+bent shape (the first gait's shape at time 0)."""
+
+
 def parse_gait_trial_name(name, gaits, speeds, mixed) -> tuple[list[str], float]:
     """The gaits and the speed factor of a name of :func:`gait_trial_names`.
 
     ``"mixed"`` runs the gaits ``mixed`` in turn at speed 1, ``"mixed_fast"`` at
-    ``speeds["fast"]``. An unknown name raises ValueError listing the known ones.
+    ``speeds["fast"]``; gait names joined by ``+`` run those gaits in turn at speed 1,
+    :data:`PAUSE` among them holding still. An unknown name raises ValueError listing the
+    known ones.
+
+    Examples
+    --------
+    >>> parse_gait_trial_name("a+pause+b", ("a", "b"), {"": 1.0}, ("a", "b"))
+    (['a', 'pause', 'b'], 1.0)
     """
+    if not isinstance(name, str):
+        raise TypeError(f"a trial name is a string, got {name!r}")
+    if "+" in name:
+        parts = name.split("+")
+        unknown = [p for p in parts if p not in gaits and p != PAUSE]
+        if unknown or all(p == PAUSE for p in parts):
+            raise ValueError(
+                f"unknown trial {name!r}: a mix joins gaits ({', '.join(gaits)}) and "
+                f"{PAUSE!r} with '+', at least one of them a gait"
+            )
+        return parts, 1.0
     if name in ("mixed", "mixed_fast"):
         return list(mixed), (speeds["fast"] if name == "mixed_fast" else 1.0)
     for s, factor in speeds.items():
@@ -181,4 +242,4 @@ def parse_gait_trial_name(name, gaits, speeds, mixed) -> tuple[list[str], float]
     if name in gaits:
         return [name], 1.0
     known = ", ".join(gait_trial_names(gaits, speeds))
-    raise ValueError(f"unknown trial {name!r}; known: {known}")
+    raise ValueError(f"unknown trial {name!r}; known: {known}, or gaits joined by '+'")

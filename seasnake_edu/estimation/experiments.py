@@ -47,6 +47,9 @@ def run_estimator(trial, use_commands=True, skip=0.0, **estimator_args) -> Run:
 
     The estimator starts from the true initial heading (yaw is not observable
     from gravity, so the report's yaw errors are relative to the start too).
+    With ``use_commands`` the commanded joint velocities are blended into the
+    prediction (eq. 4.12) and the commanded angles fill encoders missing when
+    the filter starts (see :class:`SnakeEstimator`).
     ``skip`` seconds at the start are left out of the mean errors (convergence).
     Simulator trials get :data:`~seasnake_edu.estimation.snake_model.SIMULATOR_NOISE`
     unless ``noise`` is given.
@@ -65,7 +68,8 @@ def run_estimator(trial, use_commands=True, skip=0.0, **estimator_args) -> Run:
     t0 = time.perf_counter()
     for k in range(T):
         cmd = trial.commanded_velocity[k] if use_commands else None
-        est.update(trial.position[k], trial.accelerometer[k], trial.gyro[k], trial.dt, cmd)
+        cmd_pos = trial.commanded_position[k] if use_commands else None
+        est.update(trial.position[k], trial.accelerometer[k], trial.gyro[k], trial.dt, cmd, cmd_pos)
         head[k] = est.head_orientation
         th[k] = est.joint_angles
         sd[k] = est.joint_angle_std

@@ -88,12 +88,46 @@ def rotation_matrix(q: np.ndarray) -> np.ndarray:
 
 
 def from_rotation_matrix(R: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation matrices -> (..., 4) unit quaternions with w >= 0."""
-    from scipy.spatial.transform import Rotation
+    """(..., 3, 3) rotation matrices -> (..., 4) unit quaternions with w >= 0.
 
+    Shepperd's method: of ``4w², 4x², 4y², 4z²`` (the trace and the diagonal give
+    them) the largest fixes one component accurately, and the off-diagonal sums and
+    differences divided by it give the other three, so no component is found as a
+    small difference of large ones. (A few microseconds for one matrix, where
+    building a ``scipy.spatial.transform.Rotation`` costs about a hundred.)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = from_axis_angle([1, 2, 3], 2.5)
+    >>> bool(np.allclose(from_rotation_matrix(rotation_matrix(q)), q))
+    True
+    """
     R = np.asarray(R, dtype=float)
-    xyzw = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat()
-    q = np.concatenate([xyzw[:, 3:], xyzw[:, :3]], axis=1)
+    if R.shape[-2:] != (3, 3):
+        raise ValueError(f"R must have shape (..., 3, 3), got {R.shape}")
+    m = R.reshape(-1, 3, 3)
+    r00, r11, r22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    four_sq = np.stack(
+        [1 + r00 + r11 + r22, 1 + r00 - r11 - r22, 1 - r00 + r11 - r22, 1 - r00 - r11 + r22],
+        axis=1,
+    )  # 4w², 4x², 4y², 4z²
+    k = np.argmax(four_sq, axis=1)
+    big = 0.5 * np.sqrt(np.maximum(four_sq[np.arange(len(m)), k], 1e-300))  # 2|c| of the largest
+    d21, d02, d10 = m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]
+    s01, s02, s12 = m[:, 0, 1] + m[:, 1, 0], m[:, 0, 2] + m[:, 2, 0], m[:, 1, 2] + m[:, 2, 1]
+    # Row c: 4·c·(w, x, y, z) for the largest component c (each row is one of Shepperd's cases).
+    cases = np.stack(
+        [
+            np.stack([4 * big**2, d21, d02, d10], axis=1),
+            np.stack([d21, 4 * big**2, s01, s02], axis=1),
+            np.stack([d02, s01, 4 * big**2, s12], axis=1),
+            np.stack([d10, s02, s12, 4 * big**2], axis=1),
+        ],
+        axis=1,
+    )
+    q = cases[np.arange(len(m)), k] / (4 * big)[:, None]
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 0] < 0] *= -1
     return q.reshape(R.shape[:-2] + (4,))
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 from . import quaternion as quat
-from .chain import body_frame, chain_frames
 from .filters import ExtendedKalmanFilter, OutlierRejection, UnscentedKalmanFilter, _check_dt
 from .snake_model import NoiseSettings, SnakeModel
 
@@ -25,6 +24,18 @@ PLAUSIBLE_STATE = {
 """Bounds of a state the robot can be in (rad, rad/s, rad/s, m/s²): the joints' range
 is ±π/2 and their top speed 33 rpm (3.5 rad/s, DESIGN.md); the gyros saturate at
 35 rad/s. An estimate outside them has diverged and the filter is restarted."""
+
+
+def _heading(R):
+    """Heading (rad) of a frame's x axis in the world's horizontal plane."""
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+HEADING_HOLD_TIME = 0.5
+"""Longest time (s) after a (re)start during which corrections of guessed joints keep the
+head's heading (see :class:`SnakeEstimator`): long enough for a lost packet or two and for
+the neighbours' IMUs to correct a joint that stays silent; after it, a joint that has never
+reported is left to the filter."""
 
 
 class SnakeEstimator:
@@ -65,6 +76,21 @@ class SnakeEstimator:
 
     Notes
     -----
+    Start-up: the first sample gives the joint angles and, with the
+    accelerometers, roll and pitch. An encoder missing from it is filled
+    with that joint's commanded angle (``commanded_position``), else (after a
+    restart) with the last estimate of the joint, else 0 rad, each with a
+    wider initial standard deviation (:meth:`SnakeModel.start_state`). The fill
+    matters beyond the joint itself: the body frame is computed from all the
+    angles, and the heading is set for the head, so when a guessed joint is
+    corrected the body frame turns within the robot. Left alone, the head
+    would turn with it in the world, and the heading error would stay for
+    the whole run (yaw is never observed again). So until every joint
+    guessed at the start has reported (at most :data:`HEADING_HOLD_TIME`),
+    each update's turn of the body frame within the robot is undone in the
+    world: the body's orientation is turned about the vertical so that the
+    head keeps the heading it had before the correction.
+
     Recovery: an estimate outside :data:`PLAUSIBLE_STATE` (after corrupted
     data, a wrong ``dt``...) or a blind spell longer than ``max_blind_time``
     restarts the filter from the current sample, as at the start, keeping
@@ -141,6 +167,8 @@ class SnakeEstimator:
         self.n_resets = 0
         self.max_blind_time = float(max_blind_time)
         self._blind_time = 0.0
+        self._guessed = np.zeros(self.n_modules, dtype=bool)  # joints not measured at start
+        self._hold_time = 0.0  # time since the (re)start, while some guessed joint is silent
 
     # ------------------------------------------------------------ helpers
     def _make_filter(self, x0, P0):
@@ -172,46 +200,15 @@ class SnakeEstimator:
             )
         return a
 
-    def _initial_state(self, position, accelerometer):
-        m = self.model
-        theta = np.where(np.isfinite(position), position, 0.0)
-        R, p = chain_frames(theta[None])
-        Rb, _ = body_frame(R, p, m.body_frame, None)
-        Rb = Rb[0]
-        W = np.swapaxes(Rb, -1, -2) @ R[0]  # modules in the body frame
-        ok = np.all(np.isfinite(accelerometer), axis=1)
-        if np.any(ok):
-            # Each module's "up" in body axes; those far from the consensus (a
-            # corrupted or flipped IMU) are left out of the average.
-            u = np.einsum("nij,nj->ni", W[ok], accelerometer[ok])
-            u = u / np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
-            consensus = np.median(u, axis=0)
-            agree = u @ consensus > 0.5 * max(np.linalg.norm(consensus), 1e-12)
-            up_body = (u[agree] if np.any(agree) else u).sum(axis=0)
-        else:
-            up_body = W[0] @ np.array([0.0, 0.0, 1.0])
-        up_body = up_body / max(np.linalg.norm(up_body), 1e-12)
-        # The smallest rotation taking the measured "up" (body axes) to world +z ...
-        z = np.array([0.0, 0.0, 1.0])
-        axis = np.cross(up_body, z)
-        s, c = np.linalg.norm(axis), float(up_body @ z)
-        V = (
-            np.eye(3)
-            if s < 1e-12
-            else quat.rotation_matrix(quat.from_axis_angle(axis, np.arctan2(s, c)))
+    def _initial_state(self, position, accelerometer, commanded_position=None, last_estimate=None):
+        return self.model.start_state(
+            position, accelerometer, self.initial_head_yaw, commanded_position, last_estimate
         )
-        if s < 1e-12 and c < 0:
-            V = np.diag([1.0, -1.0, -1.0])
-        # ... then turned about world z so the head has the requested heading.
-        head = V @ Rb.T
-        yaw = np.arctan2(head[1, 0], head[0, 0])
-        V = quat.rotation_matrix(quat.from_axis_angle(z, self.initial_head_yaw - yaw)) @ V
-        m.previous_body = Rb
-        x0 = m.initial_state(theta, quat.from_rotation_matrix(V))
-        return x0, m.initial_covariance()
 
     # ------------------------------------------------------------- update
-    def update(self, position, accelerometer, gyro, dt, commanded_velocity=None):
+    def update(
+        self, position, accelerometer, gyro, dt, commanded_velocity=None, commanded_position=None
+    ):
         """One filter step with one feedback sample.
 
         Parameters
@@ -224,6 +221,9 @@ class SnakeEstimator:
             Time since the last sample, s.
         commanded_velocity : (N,) array, optional
             Joint velocity commands, blended into the prediction (eq. 4.12).
+        commanded_position : (N,) array, optional
+            Joint angle commands, rad: used only when the filter (re)starts, for
+            joints whose encoder is missing from that sample (see the class notes).
 
         Readings beyond :data:`PLAUSIBLE_RANGE` are treated as missing (and
         counted in ``n_implausible``); infinities are missing too.
@@ -234,6 +234,8 @@ class SnakeEstimator:
         gyro = self._check("gyro", gyro, (N, 3))
         if commanded_velocity is not None:
             commanded_velocity = self._check("commanded_velocity", commanded_velocity, (N,))
+        if commanded_position is not None:
+            commanded_position = self._check("commanded_position", commanded_position, (N,))
         z = np.concatenate([position, accelerometer.ravel(), gyro.ravel()])
         limit = np.concatenate(
             [
@@ -249,15 +251,18 @@ class SnakeEstimator:
         position, accelerometer = z[:N], z[N : 4 * N].reshape(N, 3)  # cleaned
         has_data = bool(np.any(np.isfinite(z)))
         if self.filter is None:
-            self._start(position, accelerometer, z)
+            self._start(position, accelerometer, z, commanded_position)
         elif has_data and self._blind_time > self.max_blind_time:
-            self._restart(position, accelerometer, z)
+            self._restart(position, accelerometer, z, commanded_position)
         else:
             self.filter.predict(dt, commanded_velocity=commanded_velocity)
+            theta_prior = self.filter.x[self.model.slices["th"]].copy()
             self.filter.update(z)
+            if self._guessed.any():
+                self._hold_heading(theta_prior, position, dt)
             self._refresh_body_frame()
             if not self._plausible():
-                self._restart(position, accelerometer, z)
+                self._restart(position, accelerometer, z, commanded_position)
         self._blind_time = 0.0 if np.any(self.filter.used) else self._blind_time + float(dt)
         rej = self.filter.rejected
         self.rejected = (
@@ -265,34 +270,73 @@ class SnakeEstimator:
         )
         self.n_updates += 1
 
-    def update_from_feedback(self, fbk, dt, commanded_velocity=None):
+    def update_from_feedback(self, fbk, dt, commanded_velocity=None, commanded_position=None):
         """:meth:`update` from a hebi-style ``GroupFeedback`` (position, accelerometer, gyro).
 
-        The commanded velocity is taken from ``fbk.velocity_command`` when it
-        is there and finite, unless given.
+        The commanded velocity and position are taken from ``fbk.velocity_command``
+        and ``fbk.position_command`` when they are there and finite, unless given.
         """
         for attr in ("position", "accelerometer", "gyro"):
             if not hasattr(fbk, attr):
                 raise TypeError(f"feedback has no {attr!r} field (a hebi GroupFeedback has)")
-        if commanded_velocity is None:
-            vc = getattr(fbk, "velocity_command", None)
-            if vc is not None:
-                vc = np.asarray(vc, dtype=float)
-                if vc.shape == (self.n_modules,) and np.any(np.isfinite(vc)):
-                    commanded_velocity = vc
-        self.update(fbk.position, fbk.accelerometer, fbk.gyro, dt, commanded_velocity)
 
-    def _start(self, position, accelerometer, z):
-        self.filter = self._make_filter(*self._initial_state(position, accelerometer))
+        def command(field):
+            c = getattr(fbk, field, None)
+            if c is None:
+                return None
+            c = np.asarray(c, dtype=float)
+            return c if c.shape == (self.n_modules,) and np.any(np.isfinite(c)) else None
+
+        if commanded_velocity is None:
+            commanded_velocity = command("velocity_command")
+        if commanded_position is None:
+            commanded_position = command("position_command")
+        self.update(
+            fbk.position, fbk.accelerometer, fbk.gyro, dt, commanded_velocity, commanded_position
+        )
+
+    def _start(self, position, accelerometer, z, commanded_position=None, last_estimate=None):
+        x0, P0 = self._initial_state(position, accelerometer, commanded_position, last_estimate)
+        self.filter = self._make_filter(x0, P0)
+        self._guessed = ~np.isfinite(position)
+        self._hold_time = 0.0
+        theta_prior = x0[self.model.slices["th"]].copy()
         self.filter.update(z)
+        if self._guessed.any():
+            self._hold_heading(theta_prior, position, 0.0)
         self._refresh_body_frame()
 
-    def _restart(self, position, accelerometer, z):
-        head = quat.rotation_matrix(self.head_orientation)
-        yaw = float(np.arctan2(head[1, 0], head[0, 0]))
+    def _hold_heading(self, theta_prior, position, dt):
+        """Undo in the world the turn of the body frame that this update's joint corrections
+        made within the robot, so the head keeps its heading (see the class notes)."""
+        m, kf = self.model, self.filter
+        s = m.slices
+        prev = m.previous_body
+        before = m.body_rotation(theta_prior, prev)
+        after = m.body_rotation(kf.x[s["th"]], prev)
+        V = quat.rotation_matrix(kf.x[s["q"]])
+        yaw_before = _heading(V @ before.T)
+        yaw_after = _heading(V @ after.T)
+        turn = quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), yaw_before - yaw_after)
+        # q <- r ⊗ q is linear in q: its matrix carries the covariance along.
+        w, x, y, zz = turn
+        L = np.array([[w, -x, -y, -zz], [x, w, -zz, y], [y, zz, w, -x], [zz, -y, x, w]])
+        x_new, P = kf.x.copy(), kf.P.copy()
+        x_new[s["q"]] = L @ kf.x[s["q"]]
+        P[s["q"], :] = L @ P[s["q"], :]
+        P[:, s["q"]] = P[:, s["q"]] @ L.T
+        kf._commit(x_new, P)
+        self._guessed &= ~np.isfinite(position)
+        self._hold_time += float(dt)
+        if self._hold_time >= HEADING_HOLD_TIME:
+            self._guessed[:] = False
+
+    def _restart(self, position, accelerometer, z, commanded_position=None):
+        yaw = _heading(quat.rotation_matrix(self.head_orientation))
         self.initial_head_yaw = yaw if np.isfinite(yaw) else self.initial_head_yaw
+        last = self.joint_angles
         self.n_resets += 1
-        self._start(position, accelerometer, z)
+        self._start(position, accelerometer, z, commanded_position, last)
 
     def _plausible(self):
         m, x = self.model, self.filter.x

@@ -68,6 +68,17 @@ def _expand(values, rows, B):
     return values[index]
 
 
+START_JOINT_STD = {"measured": 0.05, "commanded": 0.15, "last_estimate": 0.15, "unknown": 0.6}
+"""Initial standard deviation (rad) of a joint angle in :meth:`SnakeModel.start_state`, by
+where the angle came from: its encoder; its commanded angle (the joints trail their
+commands by a few degrees, more under load); the filter's last estimate (a restart); nothing
+(0 rad; a joint's range is ±π/2). Assumptions, chosen so that a guessed joint is corrected by
+its neighbours' IMUs within a few samples instead of being held near the guess."""
+
+START_ANGLE_LIMIT = np.pi
+"""A start value of a joint angle beyond this (rad) is not believed (its range is ±π/2)."""
+
+
 @dataclass(frozen=True)
 class NoiseSettings:
     """Process and measurement noise of the snake filters.
@@ -242,6 +253,127 @@ class SnakeModel:
         d[s["thd"]] = joint_velocity_std**2
         d[s["thdd"]] = joint_accel_std**2
         return np.diag(d)
+
+    def start_state(
+        self,
+        position,
+        accelerometer,
+        head_yaw=0.0,
+        commanded_position=None,
+        last_estimate=None,
+    ):
+        """A state and covariance to start a filter from one feedback sample.
+
+        The joint angles are the encoders where they reported, else the commanded
+        angles, else ``last_estimate`` (a restarting filter's), else 0 rad, each with
+        its standard deviation from :data:`START_JOINT_STD`. Roll and pitch come from
+        the accelerometers: each module's measured "up", turned into the body frame by
+        the kinematics, averaged over the modules that agree with the median (a flipped
+        IMU does not); the heading is set so the head points at ``head_yaw`` (yaw is not
+        observable from gravity). The rates start at zero with the spread of
+        :meth:`initial_covariance`. Also sets :attr:`previous_body` to the start's body
+        frame, as :meth:`hx` needs.
+
+        Parameters
+        ----------
+        position : (N,) array
+            Encoders, rad (NaN where missing).
+        accelerometer : (N, 3) array
+            m/s² in module axes (NaN where missing).
+        head_yaw : float
+            Heading of the head, rad.
+        commanded_position, last_estimate : (N,) arrays, optional
+
+        Returns
+        -------
+        x0 : (n,) array
+        P0 : (n, n) array
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> model = SnakeModel(4)
+        >>> up = np.tile([0.0, 0.0, 9.81], (4, 1))  # straight and level: +z up in every module
+        >>> x0, P0 = model.start_state([0.0, np.nan, 0.0, 0.0], up, commanded_position=np.zeros(4))
+        >>> np.round(x0[3:7], 6).tolist(), round(float(np.sqrt(P0[14, 14])), 2)  # joint 2 guessed
+        ([1.0, 0.0, 0.0, 0.0], 0.15)
+        """
+        N = self.n_modules
+        position = np.asarray(position, dtype=float).reshape(N)
+        accelerometer = np.asarray(accelerometer, dtype=float).reshape(N, 3)
+        theta = np.zeros(N)
+        std = np.full(N, START_JOINT_STD["unknown"])
+        # Filled from the least to the most trusted source, each overwriting the one before.
+        for source, values in (
+            ("last_estimate", last_estimate),
+            ("commanded", commanded_position),
+            ("measured", position),
+        ):
+            if values is None:
+                continue
+            values = np.asarray(values, dtype=float).reshape(N)
+            ok = np.isfinite(values) & (np.abs(values) <= START_ANGLE_LIMIT)
+            theta = np.where(ok, values, theta)
+            std = np.where(ok, START_JOINT_STD[source], std)
+        R, p = chain_frames(theta[None])
+        Rb, _ = body_frame(R, p, self.body_frame, None)
+        Rb = Rb[0]
+        W = np.swapaxes(Rb, -1, -2) @ R[0]  # modules in the body frame
+        ok = np.all(np.isfinite(accelerometer), axis=1)
+        if np.any(ok):
+            # Each module's "up" in body axes; those far from the consensus (a
+            # corrupted or flipped IMU) are left out of the average.
+            u = np.einsum("nij,nj->ni", W[ok], accelerometer[ok])
+            u = u / np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-12)
+            consensus = np.median(u, axis=0)
+            agree = u @ consensus > 0.5 * max(np.linalg.norm(consensus), 1e-12)
+            up_body = (u[agree] if np.any(agree) else u).sum(axis=0)
+        else:
+            up_body = W[0] @ np.array([0.0, 0.0, 1.0])
+        up_body = up_body / max(np.linalg.norm(up_body), 1e-12)
+        # The smallest rotation taking the measured "up" (body axes) to world +z ...
+        z = np.array([0.0, 0.0, 1.0])
+        axis = np.cross(up_body, z)
+        s, c = np.linalg.norm(axis), float(up_body @ z)
+        V = (
+            np.eye(3)
+            if s < 1e-12
+            else quat.rotation_matrix(quat.from_axis_angle(axis, np.arctan2(s, c)))
+        )
+        if s < 1e-12 and c < 0:
+            V = np.diag([1.0, -1.0, -1.0])
+        # ... then turned about world z so the head has the requested heading.
+        head = V @ Rb.T
+        yaw = np.arctan2(head[1, 0], head[0, 0])
+        V = quat.rotation_matrix(quat.from_axis_angle(z, float(head_yaw) - yaw)) @ V
+        self.previous_body = Rb
+        x0 = self.initial_state(theta, quat.from_rotation_matrix(V))
+        P0 = self.initial_covariance()
+        th = np.arange(N) + self.slices["th"].start
+        P0[th, th] = std**2
+        return x0, P0
+
+    def head_orientation(self, x):
+        """The head's orientation (4,) in the world (w, x, y, z) for one state ``x``.
+
+        The state holds the body frame's orientation ``V``; the head's is ``V R_bᵀ``
+        with ``R_b`` the body frame in the head frame from the state's joint angles
+        (:meth:`body_rotation`, continuous with :attr:`previous_body`).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> model = SnakeModel(16)
+        >>> x = model.initial_state(np.zeros(16))   # straight: the body frame is the head's
+        >>> np.round(model.head_orientation(x), 6).tolist()
+        [1.0, 0.0, 0.0, 0.0]
+        """
+        x = np.asarray(x, dtype=float)
+        if x.shape != (self.dim_x,):
+            raise ValueError(f"x must have shape ({self.dim_x},), got {x.shape}")
+        V = quat.rotation_matrix(quat.normalize(x[self.slices["q"]]))
+        Rb = self.body_rotation(x[self.slices["th"]])
+        return quat.from_rotation_matrix(V @ Rb.T)
 
     # --------------------------------------------------------- process model
     def fx(self, X, dt, commanded_velocity=None):

@@ -212,6 +212,11 @@ def _tester_env(jailed: bool) -> dict:
         "MPLBACKEND": "Agg",
         "LANG": "C.UTF-8",
         "PYTHONHASHSEED": "0",
+        # as the kernels': tests that run a filter for reference work on small matrices, where
+        # BLAS threads contending for the cores made one estimator run 10-30 times slower
+        "OPENBLAS_NUM_THREADS": "1",
+        "OMP_NUM_THREADS": "1",
+        "MKL_NUM_THREADS": "1",
     }
     if jailed:  # the tester's copy of the compiled kernels (see _prepare)
         env[compiled.ENV] = TESTER_NUMBA_CACHE

@@ -19,7 +19,10 @@ Sign and degeneracy rules (the SVD alone fixes neither):
   determined by the shape: they are chosen as the rotation within the plane
   closest to the previous frame (orthogonal Procrustes), so a straight line or
   a perfect arc does not spin or flip the frame from one step to the next.
-  Without ``previous`` the base frame's axes serve as that reference.
+  Without ``previous`` the base frame's axes serve as that reference, and
+  axes chosen this way keep the reference's signs: the data rules above
+  apply only to axes the shape defines (on a straight line the points have
+  no spread along y, and the sign of ``Σ sign(s) s²`` would be rounding noise).
 """
 
 from __future__ import annotations
@@ -76,14 +79,16 @@ def _axes(X: np.ndarray, s: np.ndarray, V: np.ndarray, prev_R, tol: float) -> np
     """Fix signs and degenerate planes of the SVD axes V (columns) of centred points X."""
     V = V.copy()
     ref = np.eye(3) if prev_R is None else prev_R
+    free = set()  # axes the shape does not define: the reference fixes them, signs included
     for group in _clusters(s, tol):
         if len(group) > 1:
             _align_in_subspace(V, group, ref)
+            free.update(group)
     if prev_R is None:
-        if X[0] @ V[:, 0] < 0:  # x toward the head (point 0)
+        if 0 not in free and X[0] @ V[:, 0] < 0:  # x toward the head (point 0)
             V[:, 0] = -V[:, 0]
         proj = X @ V[:, 1]
-        if np.sum(np.sign(proj) * proj**2) < 0:
+        if 1 not in free and np.sum(np.sign(proj) * proj**2) < 0:
             V[:, 1] = -V[:, 1]
     else:
         for k in (0, 1):

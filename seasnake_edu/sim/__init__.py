@@ -31,11 +31,25 @@ The simulated robot (:class:`SimulatedRobot`, returned by :func:`start`):
   sign-flipped IMUs on modules 3, 6, 7, 12), or ``Faults(packet_loss=...,
   resets=((t, "SA05"),), reset_rate=..., reset_duration=(2, 3),
   corrupt_imu={"SA03": "sign_flip"}, jams=((t, "SA07", seconds),))``.
+
+One module on a bench (:func:`start_stand`, returning the
+:class:`~seasnake_edu.actuator.TestStand` itself)::
+
+    stand = hebi.start_stand(load="pendulum", mass=1.0, length=0.25)  # simulator only
+    group = hebi.Lookup().get_group_from_names(["SEA-Snake"], ["SA01"])
+    stand.truth()["spring_torque"]                # what a torque cell would read
+
+The stand's hidden parameters (``spring_stiffness``, ``maxwell_stiffness``,
+``relaxation_time``, ``encoder_noise``, ``backlash``, ``stiction``, the firmware's
+``firmware_spring_constant``) and the load's sizes are keywords of :func:`start_stand`, each
+checked against its range (:data:`seasnake_edu.actuator.stand.PARAMETERS`,
+:data:`~seasnake_edu.actuator.stand.SIZE_RANGES`). Its groups log like the snake's
+(``group.start_log()``/``stop_log()``).
 """
 
 # The simulated snake (imports the API classes above).
 from . import gait_runner, util  # noqa: E402, I001
-from ._start import start  # noqa: E402
+from ._start import start, start_stand  # noqa: E402
 from .command import COMMAND_FIELDS, STRATEGIES, GroupCommand
 from .faults import Faults  # noqa: E402
 from .feedback import FEEDBACK_FIELDS, GroupFeedback
@@ -60,6 +74,7 @@ __all__ = [
     "parse_gains",
     "format_gains",
     "start",
+    "start_stand",
     "Lookup",
     "Faults",
     "SimulatedRobot",

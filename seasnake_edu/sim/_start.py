@@ -74,3 +74,57 @@ def start(
     )
     _register(robot)
     return robot
+
+
+def start_stand(load: str = "free", seed: int = 0, **options):
+    """Put one module on a simulated test stand on the network; Lookup then finds it.
+
+    The stand is a robot of one module, ``SA01`` of family ``SEA-Snake``, so the code of a
+    bench experiment after this call is the code for a real module on a bench::
+
+        stand = hebi.start_stand(load="pendulum", mass=1.0, length=0.25)   # simulator only
+        group = hebi.Lookup().get_group_from_names(["SEA-Snake"], ["SA01"])
+
+    The returned stand is what only a simulator gives: its ground truth (``stand.truth()``:
+    the true deflection, the spring's torque with hysteresis, the motor-side angle), its
+    MuJoCo model and its parameters. Starting another stand or robot hides this one from
+    Lookup (Lookup sees the one started last); ``stand.close()`` takes it off the network.
+
+    Parameters
+    ----------
+    load : {"free", "locked", "inertia", "pendulum"}
+        What the output drives (see :class:`~seasnake_edu.actuator.TestStand`): nothing, a
+        clamp (output held at 0), a flywheel, or a pendulum hanging down at angle 0.
+    seed : int
+        Seed of the sensor noise.
+    **options
+        Passed to :class:`~seasnake_edu.actuator.TestStand`: ``noise``,
+        ``feedback_frequency`` (Hz, default 100), ``command_lifetime`` (ms, default 250),
+        ``realtime``; the load's sizes (``mass``, ``length``, ``inertia``,
+        ``output_inertia``) and the drivetrain's hidden parameters (``spring_stiffness``,
+        ``maxwell_stiffness``, ``relaxation_time``, ``encoder_noise``, ``backlash``,
+        ``stiction``, ``firmware_spring_constant``), each checked against its range.
+
+    Returns
+    -------
+    TestStand
+
+    Examples
+    --------
+    >>> import seasnake_edu.sim as hebi
+    >>> stand = hebi.start_stand(load="locked", spring_stiffness=10.0)
+    >>> group = hebi.Lookup().get_group_from_names(["SEA-Snake"], ["SA01"])
+    >>> cmd = hebi.GroupCommand(group.size)
+    >>> cmd.effort = 2.0
+    >>> for _ in range(50):
+    ...     _ = group.send_command(cmd)
+    ...     fbk = group.get_next_feedback()
+    >>> round(stand.truth()["spring_torque"], 1), round(float(fbk.effort[0]), 1)
+    (2.0, 2.0)
+    >>> stand.close()
+    """
+    from ..actuator import TestStand
+
+    stand = TestStand(load=load, seed=seed, **options)
+    _register(stand)
+    return stand

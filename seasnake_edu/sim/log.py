@@ -107,8 +107,8 @@ class LogFile:
         self._arrays = arrays
         self.number_of_modules = int(arrays.pop("__modules__"))
         self.fields = sorted(arrays)
-        first = next(iter(arrays.values()))
-        self._length = len(first)
+        first = next(iter(arrays.values()), None)  # None: a log stopped before any feedback
+        self._length = 0 if first is None else len(first)
         if "receive_time" in arrays:
             t = arrays["receive_time"].astype(np.float64)
             self.time = t - np.nanmin(t[0]) if len(t) else t

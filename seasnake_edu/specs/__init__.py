@@ -37,6 +37,7 @@ __all__ = [
 # Parameter sets added by other parts of the package are listed below.
 from .actuator import (  # noqa: E402
     SEA_SNAKE_DRIVETRAIN,
+    STAND_PUNCH_GAINS,
     STRATEGY2_GAINS,
     STRATEGY3_GAINS,
     DrivetrainSpec,
@@ -61,6 +62,7 @@ __all__ += [
     "SEA_SNAKE_DRIVETRAIN",
     "STRATEGY2_GAINS",
     "STRATEGY3_GAINS",
+    "STAND_PUNCH_GAINS",
 ]
 
 from .sensors import SEA_SNAKE_IMU, ImuSpec  # noqa: E402

@@ -78,8 +78,9 @@ class GearSpec:
     )
     backlash: float = sourced(
         0.004,
-        "assumption: 0.004 rad of play at the gear output, seen between motor shaft and spring "
-        "input (modelled as a play operator on the motor-position reading)",
+        "assumption: 0.004 rad of play at the gear output, between motor shaft and spring "
+        "input (on the test stand a dead band of the spring, in the physics; the simulated "
+        "snake shows it only as a play operator on the motor-position reading)",
     )
 
     def __post_init__(self):
@@ -100,6 +101,10 @@ class SpringSpec:
     ``d tau_M / dt = k_M * d' - tau_M / relaxation_time`` (algorithms.md §3). At low frequency
     the stiffness is ``k``; at high frequency ``k + k_M``; in between the torque lags the
     deflection and a torque–deflection plot shows a loop.
+
+    ``calibration`` is the module's own idea of ``k``: the firmware's stored spring constant,
+    which turns the measured deflection into the reported ``effort`` and closes the torque
+    loop on it (:attr:`firmware_constant`). The physics always uses ``stiffness``.
     """
 
     stiffness: float = sourced(12.0, "section B.1.4 of the report (12 N·m/rad)")
@@ -111,16 +116,29 @@ class SpringSpec:
     damping: float = sourced(
         0.002, "assumption: 0.002 N·m·s/rad of viscous damping in parallel (numerical and physical)"
     )
+    calibration: float | None = sourced(
+        None,
+        "assumption: None, the firmware's stored spring constant equals the true stiffness (a "
+        "perfect calibration); on a module it is a calibration that can be off by some per cent",
+    )
 
     def __post_init__(self):
         if not self.stiffness > 0:
             raise ValueError(f"SpringSpec.stiffness must be positive, got {self.stiffness}")
+        if self.calibration is not None and not self.calibration > 0:
+            raise ValueError(f"SpringSpec.calibration must be positive, got {self.calibration}")
         if not self.max_deflection > 0:
             raise ValueError("SpringSpec.max_deflection must be positive")
         if self.maxwell_stiffness < 0 or not self.relaxation_time > 0:
             raise ValueError("SpringSpec needs maxwell_stiffness >= 0 and relaxation_time > 0")
         if self.damping < 0:
             raise ValueError("SpringSpec.damping must be >= 0")
+
+    @property
+    def firmware_constant(self) -> float:
+        """The spring constant (N·m/rad) the firmware computes ``effort`` with: ``calibration``,
+        or the true ``stiffness`` when that is None."""
+        return self.stiffness if self.calibration is None else float(self.calibration)
 
 
 @dataclass(frozen=True)
@@ -345,5 +363,31 @@ STRATEGY3_GAINS = FirmwareGains(
     effort=FirmwareGains().effort,
 )
 """HEBI's SEA Snake Strategy 3 gains (same script, STRATEGY_3 block)."""
+
+STAND_PUNCH_GAINS = FirmwareGains(
+    control_strategy=2,
+    position=LoopGains(
+        kp=3,
+        kd=200,
+        dead_zone=0.01,
+        punch=0.15,
+        min_output=-6,
+        max_output=6,
+        min_target=-math.pi / 2,
+        max_target=math.pi / 2,
+    ),
+    velocity=STRATEGY2_GAINS.velocity,
+    effort=FirmwareGains().effort,
+)
+"""An example Strategy 2 gain set with punch (HEBI's shipped SEA gains have none).
+
+Assumption: tuned on the simulated test stand (flywheel 0.015 kg·m², gear stiction 0.8 N·m,
+Lab 4), not on a module. Strategy 2 is the report's cascade (B.3.3): the position loop gives a
+torque set-point that the effort loop tracks from the spring. Position kp 3 N·m/rad, kd 200 per
+1 ms tick (0.2 N·m·s/rad), a dead zone of 0.01 rad and a punch of 0.15 N·m: the punch exceeds
+what the gear's stiction leaves once the torque loop has done its part (about a sixth of it,
+0.13 N·m) less kp times the dead zone, so the output reaches the dead zone instead of
+stopping 0.04 rad short; the dead zone keeps the punch from chattering around the target.
+Velocity and effort loops: HEBI's Strategy 2 gains (:data:`STRATEGY2_GAINS`)."""
 
 SEA_SNAKE_DRIVETRAIN = DrivetrainSpec()

@@ -27,24 +27,22 @@ body {{ margin: 0; }}
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 var commands = [{commands}];
-(async () => {{
-  for (const c of commands) {{
-    const buffer = await (await fetch("data:application/octet-binary;base64," + c)).arrayBuffer();
-    viewer.handle_command_bytearray(new Uint8Array(buffer));
-  }}
-}})();
+// Decoded and replayed at once, in order: no fetch, so the scene is complete when the page
+// has loaded (a browser, a notebook's iframe or a headless screenshot all see the same).
+function bytesOf(b64) {{
+  const text = atob(b64);
+  const bytes = new Uint8Array(text.length);
+  for (let i = 0; i < text.length; i++) bytes[i] = text.charCodeAt(i);
+  return bytes;
+}}
+for (const c of commands) {{
+  viewer.handle_command_bytearray(bytesOf(c));
+}}
+document.body.setAttribute("data-commands-replayed", String(commands.length));
 </script>
 </body>
 </html>
 """
-
-
-def _translation(p):
-    import numpy as np
-
-    T = np.eye(4)
-    T[:3, 3] = [float(v) for v in p]
-    return T
 
 
 class _RecordingWindow:
@@ -82,11 +80,24 @@ class OfflineViewer:
         return self.visualizer[path]
 
     def set_camera(self, position, target=(0.0, 0.0, 0.0)):
-        """Put the default camera at ``position`` (world x, y, z; z up), looking at ``target``."""
-        x, y, z = (float(v) - float(t) for v, t in zip(position, target, strict=True))
-        # meshcat's camera lives in a y-up frame rotated from the z-up world.
-        self.visualizer["/Cameras/default"].set_transform(_translation(target))
-        self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+        """Put the default camera at ``position`` (world x, y, z; z up), looking at ``target``.
+
+        See :func:`seasnake_edu.viz.framing.set_camera` (the scene is shifted so that the
+        orbit controls turn about the target).
+        """
+        from .framing import set_camera
+
+        set_camera(self.visualizer, position, target)
+
+    def frame(self, points, ground: float | None = 0.0, **camera):
+        """Aim the camera at ``points`` and lay a floor under them at z = ``ground``.
+
+        See :func:`seasnake_edu.viz.framing.frame_view`; returns the camera's position and
+        target.
+        """
+        from .framing import frame_view
+
+        return frame_view(self.visualizer, points, ground=ground, **camera)
 
     @property
     def n_commands(self) -> int:

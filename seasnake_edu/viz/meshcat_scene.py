@@ -1,9 +1,10 @@
-"""Self-contained HTML animations of a run, and a live viewer."""
+"""Self-contained HTML animations of a run (the live viewer is in :mod:`.live`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from .framing import add_ground, camera_for
 from .meshcat_html import OfflineViewer
 from .scene import RobotScene
 
@@ -16,6 +17,7 @@ def animation_html(
     title="seasnake_edu",
     extra=None,
     camera=None,
+    ground: float | None = 0.0,
 ) -> str:
     """A self-contained HTML page animating ``assembly`` through ``link_frames``.
 
@@ -31,7 +33,11 @@ def animation_html(
     extra : dict of name -> (F, 4, 4), optional
         More frames to draw as triads and animate (e.g. ``{"virtual_chassis": ...}``).
     camera : (position, target), optional
-        Where the camera starts (world coordinates, z up).
+        Where the camera starts (world coordinates, z up). By default it is aimed at the
+        robot and fitted to the whole motion (:func:`~seasnake_edu.viz.framing.camera_for`).
+    ground : float or None
+        Height of the floor drawn under the robot (m; the simulator's floor is z = 0);
+        ``None`` for none.
 
     Examples
     --------
@@ -70,16 +76,30 @@ def animation_html(
         anim = meshcat.animation.Animation(default_framerate=fps)
         scene.record(anim, poses, extra=extra)
         viewer.visualizer.set_animation(anim, play=True, repetitions=1000)
-    if camera is not None:
-        viewer.set_camera(*camera)
+    points = _outline(assembly, link_names, link_frames)
+    if ground is not None:
+        add_ground(viewer.visualizer, points, height=ground)
+    if camera is None:
+        if ground is not None:  # keep the floor under the robot in view
+            points = np.vstack([points, np.c_[points[:, :2], np.full(len(points), ground)]])
+        camera = camera_for(points)
+    viewer.set_camera(*camera)
     return viewer.html()
 
 
-def live_viewer(open_browser: bool = True):
-    """A live meshcat viewer (starts meshcat's server on this machine; prints its URL)."""
-    import meshcat
-
-    vis = meshcat.Visualizer()
-    if open_browser:
-        vis.open()
-    return vis
+def _outline(assembly, link_names, link_frames) -> np.ndarray:
+    """World points that outline the robot over the run: each housing's two end faces."""
+    by_name = {link.name: link for link in assembly.links}
+    local = []  # (link index, point in the link's frame)
+    for i, name in enumerate(link_names):
+        link = by_name.get(name)
+        local.append((i, np.zeros(3)))
+        for geom in link.geoms if link is not None else ():
+            half = geom.size[1] / 2 if geom.shape == "cylinder" else 0.0
+            for end in (-half, half):  # a cylinder runs along its pose's z
+                local.append((i, geom.pose[:3, :3] @ [0.0, 0.0, end] + geom.pose[:3, 3]))
+    index = np.array([i for i, _ in local])
+    P = np.array([p for _, p in local])
+    frames = link_frames[:, index]
+    R, t = frames[..., :3, :3], frames[..., :3, 3]
+    return (np.einsum("fkij,kj->fki", R, P) + t).reshape(-1, 3)

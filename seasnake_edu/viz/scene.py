@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .triads import draw_triad
+
 _COLORS = {"module": 0xB01818, "head": 0x303030, "tail": 0x303030, "end_effector": 0x2060C0}
 _Y_TO_Z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1.0]])  # Rx(+π/2)
 
@@ -18,7 +20,8 @@ class RobotScene:
     assembly : Assembly
         The robot; every link's geoms become meshcat shapes under ``robot/<link>``.
     frames : bool
-        Also draw a small triad at every module's body frame.
+        Also draw a triad (x red, y green, z blue) at every jointed link's frame: a
+        module's body frame ``B_i``.
 
     Examples
     --------
@@ -53,13 +56,11 @@ class RobotScene:
                 node[f"geom{k}"].set_object(shape, material)
                 node[f"geom{k}"].set_transform(pose)
             if frames and link.joint is not None:
-                node["frame"].set_object(g.triad(0.04))
+                draw_triad(node["frame"], scale=0.05)
 
     def add_triad(self, name: str, scale: float = 0.15):
-        """A larger labelled triad (e.g. the virtual chassis) at ``<prefix>_<name>``."""
-        import meshcat.geometry as g
-
-        self.viewer[f"{self.prefix}_{name}"].set_object(g.triad(scale))
+        """A larger triad (e.g. the virtual chassis) at ``<prefix>_<name>``."""
+        draw_triad(self.viewer[f"{self.prefix}_{name}"], scale=scale)
 
     def set_pose(
         self, link_frames: dict, world: np.ndarray | None = None, extra: dict | None = None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import nbformat
 
-FULL = {"q1": 2, "q2": 2, "q3": 3, "q4": 2, "q5": 3, "q6": 2}
+FULL = {"q1": 2, "q2": 2, "q3": 3, "q4": 2, "q5": 3, "q6": 2, "q7": 4}
 ZERO = dict.fromkeys(FULL, 0)
 
 
@@ -40,6 +40,20 @@ def snake_fk(q):  # rolls the wrong way: -pi/2 instead of +pi/2
         frames.append(B)
         I = B @ trans(-JOINT_TO_OUTPUT, 0, 0) @ rot_x(-np.pi / 2)
     return np.array(frames)
+"""
+
+WRONG_TREE = """
+def two_arms(twists):  # forgets to start the right arm on the plate: one long chain
+    parts = [Part("base", "base", PLATE)]
+    number, parent = 1, "base"
+    for side, mount in (("left", LEFT_MOUNT), ("right", RIGHT_MOUNT)):
+        for k in range(len(twists) + 1):
+            name = f"SA{number:02d}"
+            on_parent = mount if k == 0 else rot_x(twists[k - 1])
+            parts.append(Part(name, "module", SEA_SNAKE_MODULE, parent, on_parent))
+            parent, number = name, number + 1
+        parts.append(Part(f"{side}_tip", "end_effector", TIP, parent))
+    return Assembly(parts, name="two_arms", family="SEA-Arm")
 """
 
 NOISE = """
@@ -146,11 +160,14 @@ def cases(solution, student):
     # snake_fk rolls the wrong way: only the home pose is right (q3 public 1 pt); its own
     # Jacobians agree with its own FK by finite differences (q5 and q6 public, 1 pt each) and
     # the straight-pose facts of q6 hold (hidden, 1 pt); the tail and the hidden FK checks
-    # fail. (It also warns and writes to stderr, which costs nothing.)
+    # fail. two_arms hangs the right arm on the left one: its URDF and MJCF agree with each
+    # other but not with the two arms (q7 keeps chain_fk's 2 pt). (It also warns and writes
+    # to stderr, which costs nothing.)
+    nb = append_to(solution(), "def snake_fk", WRONG_FK + NOISE)
     case(
         "wrong_fk",
-        append_to(solution(), "def snake_fk", WRONG_FK + NOISE),
-        {**FULL, "q3": 1, "q4": 0, "q5": 1, "q6": 2},
+        append_to(nb, "def two_arms(twists)", WRONG_TREE),
+        {**FULL, "q3": 1, "q4": 0, "q5": 1, "q6": 2, "q7": 2},
     )
     # an infinite loop at the end of the q1 cell: the cell is skipped, count_urdf never exists
     case(
