@@ -1014,6 +1014,28 @@ if robot_arms is not None:
     display(viewer.show())
 
 # %% [markdown]
+# ## On real modules (not graded)
+#
+# Your `snake_fk` works on a real snake's joint angles as it does on the
+# simulator's. Power the snake, connect it to the lab's network, and in a new
+# notebook:
+#
+#     import hebi                           # the simulator: import seasnake_edu.sim as hebi
+#     names = [f"SA{i:02d}" for i in range(1, 17)]   # your modules, head to tail
+#     group = hebi.Lookup().get_group_from_names(["SEA-Snake"], names)
+#     fbk = group.get_next_feedback()
+#     frames = snake_fk(fbk.position)       # output encoder angles, rad, module 1 first
+#
+# List the modules by name in chain order: the order of a family lookup is not
+# guaranteed to be the chain's. Nothing needs to move, so send no commands: the
+# modules stay limp and you can bend the snake by hand, then compare the head-to-tail
+# distance of your frames with a tape measure. What will differ from the simulator:
+# `position` is measured after the rubber spring, so under load the shape is the
+# commanded one plus each spring's deflection; the datasheet lengths are nominal, so
+# expect a few millimetres over 16 modules; and a lost packet leaves a row of NaN,
+# which your code should skip rather than draw.
+
+# %% [markdown]
 # **Before you submit:** restart the kernel and run all cells (Kernel →
 # Restart & Run All), then check that every test cell prints what you expect.
 # Then submit this notebook (`.ipynb`).

@@ -1107,5 +1107,20 @@ plt.tight_layout()
 plt.show()
 
 # %% [markdown]
+# ## On real modules (not graded)
+#
+# The virtual chassis of a real snake comes from the same joint angles: read
+# `fbk.position` from a group of the snake's modules (look them up by name, head to
+# tail, as in Lab 1's last section), compute the body frames with your forward
+# kinematics and pass their positions to your virtual chassis, once per feedback
+# sample. Run a gait with low gains (Lab 4's "On real modules" section gives safe
+# ones) and plot the frame's axes over time: they should turn smoothly with the
+# snake, as yours did here. What will differ from the simulator: the measured
+# angles include the springs' deflection, so the frame wobbles a little more than
+# with commanded angles; packets get lost (rows of NaN), which a virtual chassis
+# must skip rather than use; and without motion capture you check the frame's
+# heading against the head's IMU or a line on the floor.
+
+# %% [markdown]
 # **Before you submit:** restart the kernel and run all cells, check the test
 # output, and submit this notebook (`.ipynb`).
