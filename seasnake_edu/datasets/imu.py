@@ -31,7 +31,7 @@ import numpy as np
 
 from ..estimation import quaternion as quat
 from ..estimation.chain import angular_rate
-from .synthetic import GRAVITY, SensorNoise
+from .synthetic import GRAVITY, SensorNoise, _rot
 
 
 @dataclass(frozen=True)
@@ -99,18 +99,6 @@ class ImuTrial:
         gyr[rng.random(self.n_steps) < fraction] = np.nan
         info = dict(self.info, lost_readings=fraction)
         return replace(self, accelerometer=acc, gyro=gyr, info=info)
-
-
-def _rot(axis, angle):
-    c, s = np.cos(angle), np.sin(angle)
-    R = np.zeros(np.shape(angle) + (3, 3))
-    a, b = [(1, 2), (2, 0), (0, 1)][axis]
-    R[..., axis, axis] = 1
-    R[..., a, a] = c
-    R[..., b, b] = c
-    R[..., a, b] = -s
-    R[..., b, a] = s
-    return R
 
 
 class _Motion:
