@@ -12,12 +12,12 @@ def register(sub):
         help="write a robot description (URDF, HRDF or MJCF)",
         description="Write the description of a snake, an arm or a hexapod of SEA modules.",
     )
-    p.add_argument("--shape", choices=("snake", "arm", "hexapod"), default="snake")
+    p.add_argument("--shape", choices=("snake", "arm", "suction-arm", "hexapod"), default="snake")
     p.add_argument(
         "--modules",
         type=int,
         default=None,
-        help="number of modules (snake: 16, arm: 4; hexapod: modules per leg, 3)",
+        help="number of modules (snake: 16, arm and suction-arm: 4; hexapod: per leg, 3)",
     )
     p.add_argument("--format", choices=("urdf", "hrdf", "mjcf"), default="urdf")
     p.add_argument("--tip", default=None, help="HRDF of a tree: the branch's tip (e.g. foot1)")
@@ -29,7 +29,7 @@ def register(sub):
         type=Path,
         default=None,
         metavar="DIR",
-        help="write the standard descriptions (16-module snake, 4-module arm, hexapod) "
+        help="write the standard descriptions (16-module snake, 4-module arms, hexapod) "
         "into DIR, as committed in the repository's urdf/ folder",
     )
     p.set_defaults(func=run)
@@ -42,6 +42,8 @@ def build(shape: str, modules: int | None):
         return description.snake(16 if modules is None else modules)
     if shape == "arm":
         return description.arm(4 if modules is None else modules)
+    if shape == "suction-arm":
+        return description.suction_arm(4 if modules is None else modules)
     return description.hexapod(3 if modules is None else modules)
 
 

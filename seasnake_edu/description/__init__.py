@@ -7,14 +7,15 @@ Examples
 >>> urdf_text = robot.to_urdf()
 """
 
-from .assembly import PART_KINDS, Assembly, BoxSpec, Geom, Link, Part, TipSpec
-from .builders import arm, hexapod, module_name, snake, standard_files
+from .assembly import PART_KINDS, Assembly, BoxSpec, CupSpec, Geom, Link, Part, TipSpec
+from .builders import arm, hexapod, module_name, snake, standard_files, suction_arm
 from .transforms import axis_rotation, rot_x, rot_y, rot_z, trans
 
 __all__ = [
     "PART_KINDS",
     "Assembly",
     "BoxSpec",
+    "CupSpec",
     "Geom",
     "Link",
     "Part",
@@ -23,6 +24,7 @@ __all__ = [
     "hexapod",
     "module_name",
     "snake",
+    "suction_arm",
     "standard_files",
     "trans",
     "rot_x",

@@ -27,15 +27,33 @@ PART_KINDS = ("module", "head", "tail", "base", "chassis", "end_effector")
 
 @dataclass(frozen=True)
 class BoxSpec:
-    """A rigid box (a legged robot's chassis, an arm's base plate)."""
+    """A rigid box (a legged robot's chassis, an arm's base plate or pedestal).
+
+    ``center`` is the box's centre in the part's frame (default: the origin), so that a
+    pedestal's frame can sit on the floor under it.
+    """
 
     size: tuple[float, float, float]
     mass: float
+    center: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
 class TipSpec:
     """A small end effector or foot: a sphere of ``radius`` at ``length`` beyond the face."""
+
+    length: float
+    radius: float
+    mass: float
+
+
+@dataclass(frozen=True)
+class CupSpec:
+    """A suction cup: a cylinder of ``radius`` reaching ``length`` beyond the face.
+
+    Its link frame (the *tool frame*) sits at the centre of the cup's lip with +z out of
+    the cup (the approach direction) and +x along the last module's +z.
+    """
 
     length: float
     radius: float
@@ -203,11 +221,14 @@ class Assembly:
                 "tail": EndSpec,
                 "base": BoxSpec,
                 "chassis": BoxSpec,
-                "end_effector": TipSpec,
+                "end_effector": (TipSpec, CupSpec),
             }[p.kind]
             if not isinstance(p.spec, want):
+                wanted = " or ".join(
+                    w.__name__ for w in (want if isinstance(want, tuple) else (want,))
+                )
                 raise ValueError(
-                    f"Part {p.name!r} of kind {p.kind!r} needs a {want.__name__} spec, "
+                    f"Part {p.name!r} of kind {p.kind!r} needs a {wanted} spec, "
                     f"got {type(p.spec).__name__}"
                 )
             if p.kind == "module" and p.spec.type != "SEA":
@@ -325,6 +346,8 @@ class Assembly:
             base = np.asarray(part.mount, float)
         if part.kind == "module":
             return base @ trans(-part.spec.input_to_joint)
+        if isinstance(part.spec, CupSpec):  # the tool frame: on the lip, +z out of the cup
+            return base @ trans(-part.spec.length) @ rot_y(-np.pi / 2)
         return base
 
     def _own_geoms(self, part: Part) -> list[Geom]:
@@ -340,7 +363,10 @@ class Assembly:
         if part.kind == "tail":
             return [_cylinder_along_x(-s.length, 0.0, s.diameter / 2, s.mass, part.name)]
         if part.kind in ("base", "chassis"):
-            return [Geom("box", tuple(s.size), np.eye(4), s.mass, part.name)]
+            return [Geom("box", tuple(s.size), trans(*s.center), s.mass, part.name)]
+        if isinstance(s, CupSpec):  # a cylinder along the tool frame's z, lip at the origin
+            lip_to_face = trans(0, 0, -s.length / 2)
+            return [Geom("cylinder", (s.radius, s.length), lip_to_face, s.mass, part.name)]
         if part.kind == "end_effector":
             return [Geom("sphere", (s.radius,), trans(-s.length), s.mass, part.name)]
         raise AssertionError(part.kind)

@@ -1,4 +1,5 @@
-"""Ready-made assemblies: the snake, an arm for a kinematics class, a hexapod."""
+"""Ready-made assemblies: the snake, an arm for a kinematics class, a pick-and-place arm with
+a suction cup (the simulated ``arm4``...), a hexapod."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..specs import SEA_SNAKE_HEAD, SEA_SNAKE_MODULE, SEA_SNAKE_TAIL, ModuleSpec
-from .assembly import Assembly, BoxSpec, Part, TipSpec
+from .assembly import Assembly, BoxSpec, CupSpec, Part, TipSpec
 from .transforms import rot_x, rot_y, rot_z, trans
 
 #: Roll between consecutive snake modules (DESIGN.md: the next module is rolled 90°).
@@ -17,6 +18,12 @@ SNAKE_TWIST = math.pi / 2
 # Assumptions for the parts that are not SEA modules (no public figures exist).
 ARM_BASE = BoxSpec(size=(0.12, 0.12, 0.02), mass=0.5)  # assumption: a 12 cm aluminium plate
 ARM_TIP = TipSpec(length=0.05, radius=0.01, mass=0.05)  # assumption: a 5 cm pointer
+# Assumptions for the pick-and-place arm (no public figures exist): a 12 x 12 x 13 cm steel
+# pedestal, its frame on the floor under it, tall enough that a 4-module arm reaches both the
+# floor and the top of a three-block tower with the cup pointing down; a 4 cm suction cup
+# of 15 mm radius with its fitting.
+SUCTION_ARM_PEDESTAL = BoxSpec(size=(0.12, 0.12, 0.13), mass=2.0, center=(0.0, 0.0, 0.065))
+SUCTION_CUP = CupSpec(length=0.04, radius=0.015, mass=0.06)
 HEXAPOD_CHASSIS = BoxSpec(size=(0.30, 0.16, 0.05), mass=1.5)  # assumption: chassis with battery
 HEXAPOD_FOOT = TipSpec(length=0.04, radius=0.015, mass=0.03)  # assumption: rubber foot
 
@@ -121,6 +128,74 @@ def arm(
     return Assembly(parts, name=f"sea_arm_{n}", family="SEA-Arm")
 
 
+def suction_arm(
+    n_modules: int = 4,
+    pedestal: BoxSpec = SUCTION_ARM_PEDESTAL,
+    cup: CupSpec = SUCTION_CUP,
+    module: ModuleSpec = SEA_SNAKE_MODULE,
+) -> Assembly:
+    """A pick-and-place arm: a turntable module on a pedestal, then modules that pitch.
+
+    Module 1 lies on the pedestal with its joint axis vertical (+z through the base
+    frame's origin), so joint 1 turns the arm about the vertical; module 2 is rolled -90°
+    about the chain so that joints 2...N pitch about parallel horizontal axes (a positive
+    angle lifts the arm). The arm ends in a suction cup (part ``end_effector``, a
+    :class:`CupSpec`) whose link frame is the tool frame.
+
+    Frames (SI units): the base frame is on the floor under the pedestal's centre, +z up;
+    at zero joint angles the arm points along +x, level, its axis
+    ``pedestal.size[2] + module.diameter / 2`` above the floor. The tool frame's origin is
+    the centre of the cup's lip, its +z points out of the cup (straight down when picking).
+
+    Parameters
+    ----------
+    n_modules : int
+        Modules (2 or more): one turntable and ``n_modules - 1`` pitch joints.
+    pedestal : BoxSpec
+        The base; its ``center`` places the box in the base frame.
+    cup : CupSpec
+        The suction cup.
+    module : ModuleSpec
+        The modules' parameters.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> robot = suction_arm(4)
+    >>> robot.module_names, robot.family, robot.tips
+    (['SA01', 'SA02', 'SA03', 'SA04'], 'SEA-Arm', ['end_effector'])
+    >>> from seasnake_edu.kinematics import SnakeKinematics
+    >>> tip = SnakeKinematics(robot).frame(np.zeros(4), "end_effector")
+    >>> np.round(tip[:3, 3], 4) + 0.0, np.round(tip[:3, 2], 6) + 0.0  # the reach; +z out
+    (array([0.2683, 0.    , 0.1555]), array([1., 0., 0.]))
+    """
+    n = _check_count(n_modules)
+    if n < 2:
+        raise ValueError(
+            f"a suction arm needs at least 2 modules (a turntable and a pitch), got {n}"
+        )
+    height = pedestal.center[2] + pedestal.size[2] / 2 + module.diameter / 2
+    # Module 1's input frame: +x back along -X (the chain runs along +X), +y up (the
+    # turntable's axis), +z along +Y; the joint axis passes through the base origin.
+    lying = np.eye(4)
+    lying[:3, :3] = [[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]]
+    parts = [
+        Part("base", "base", pedestal),
+        Part(
+            module_name(1),
+            "module",
+            module,
+            "base",
+            trans(-module.input_to_joint, 0.0, height) @ lying,
+        ),
+    ]
+    for i in range(2, n + 1):
+        twist = rot_x(-np.pi / 2) if i == 2 else np.eye(4)
+        parts.append(Part(module_name(i), "module", module, module_name(i - 1), twist))
+    parts.append(Part("end_effector", "end_effector", cup, module_name(n)))
+    return Assembly(parts, name=f"sea_suction_arm_{n}", family="SEA-Arm")
+
+
 def hexapod(
     modules_per_leg: int = 3,
     chassis: BoxSpec = HEXAPOD_CHASSIS,
@@ -162,11 +237,13 @@ def hexapod(
 
 def standard_files() -> dict[str, str]:
     """The descriptions committed in the repository's ``urdf/`` folder: file name -> text."""
-    snake16, arm4, hexa = snake(16), arm(4), hexapod()
+    snake16, arm4, hexa, cup4 = snake(16), arm(4), hexapod(), suction_arm(4)
     return {
         f"{snake16.name}.urdf": snake16.to_urdf(),
         f"{snake16.name}.hrdf": snake16.to_hrdf(),
         f"{arm4.name}.urdf": arm4.to_urdf(),
         f"{arm4.name}.hrdf": arm4.to_hrdf(),
+        f"{cup4.name}.urdf": cup4.to_urdf(),
+        f"{cup4.name}.hrdf": cup4.to_hrdf(),
         f"{hexa.name}.urdf": hexa.to_urdf(),
     }

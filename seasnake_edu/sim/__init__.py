@@ -32,6 +32,20 @@ The simulated robot (:class:`SimulatedRobot`, returned by :func:`start`):
   resets=((t, "SA05"),), reset_rate=..., reset_duration=(2, 3),
   corrupt_imu={"SA03": "sign_flip"}, jams=((t, "SA07", seconds),))``.
 
+The pick-and-place arm (:mod:`seasnake_edu.sim.arm`; ``"arm5"``, ``"arm6"`` too)::
+
+    robot = hebi.start(robot="arm4", seed=0, blocks=[(0.16, -0.06, 0.0), (0.16, 0.06, 0.3)])
+    arm = hebi.Lookup().get_group_from_family("SEA-Arm")          # SA01...SA04
+    cup = hebi.Lookup().get_group_from_names(["SEA-Arm-IO"], ["Suction"])   # I/O board
+    on = hebi.GroupCommand(1)
+    on.io.b.set_int(1, 1)                                         # vacuum on (0: off)
+    cup.send_command(on)                                          # or robot.suction(True)
+    robot.truth().end_effector_pose, robot.truth().block_poses, robot.truth().holding
+
+A fixed pedestal, gravity and SEA springs that sag under it (``GroupCommand.effort`` adds a
+feed-forward); the world frame is on the floor under the pedestal, +z up; the tool frame
+is the cup's lip, +z out of the cup; 4 cm blocks of 32 g.
+
 One module on a bench (:func:`start_stand`, returning the
 :class:`~seasnake_edu.actuator.TestStand` itself)::
 
@@ -59,6 +73,7 @@ from .info import INFO_FIELDS, GroupInfo
 from .log import LogFile, load_log  # noqa: E402
 from .lookup import Lookup  # noqa: E402
 from .robot import SimulatedRobot, Truth  # noqa: E402
+from .arm import ArmRobot, ArmTruth  # noqa: E402
 
 __all__ = [
     "GroupCommand",
@@ -79,6 +94,8 @@ __all__ = [
     "Faults",
     "SimulatedRobot",
     "Truth",
+    "ArmRobot",
+    "ArmTruth",
     "LogFile",
     "load_log",
     "util",

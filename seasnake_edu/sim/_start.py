@@ -15,14 +15,16 @@ def start(
     command_lifetime: int = 250,
     noise: bool = True,
     assembly=None,
+    robot: str = "snake",
+    blocks=None,
     **options,
 ) -> SimulatedRobot:
-    """Start a simulated SEA Snake; :class:`~seasnake_edu.sim.Lookup` then finds it.
+    """Start a simulated SEA Snake or arm; :class:`~seasnake_edu.sim.Lookup` then finds it.
 
     Parameters
     ----------
     n_modules : int
-        Modules of the snake (ignored when ``assembly`` is given).
+        Modules of the snake (ignored when ``assembly`` is given or ``robot`` is an arm).
     seed : int
         Seeds all randomness: sensor noise and biases, faults, actuator noise.
     realtime : bool
@@ -38,7 +40,18 @@ def start(
     noise : bool
         Sensor noise, biases and drift; ``False`` gives true readings.
     assembly : Assembly, optional
-        Another robot of SEA modules (an arm, a hexapod) instead of the snake.
+        Another robot of SEA modules (a hexapod...) instead of the snake, simulated as it is.
+    robot : {"snake", "arm4", "arm5", "arm6"}
+        ``"snake"`` (default): the SEA Snake of ``n_modules``, family ``SEA-Snake``.
+        ``"armN"``: the pick-and-place arm of N modules
+        (:func:`~seasnake_edu.description.suction_arm`: a turntable, pitch joints, a
+        suction cup) on a fixed pedestal, family ``SEA-Arm``, modules ``SA01``...,
+        with blocks on the floor and the suction I/O board ``Suction`` (family
+        ``SEA-Arm-IO``); returns an :class:`~seasnake_edu.sim.arm.ArmRobot` (see
+        :mod:`seasnake_edu.sim.arm` for its frames, units, cup and blocks).
+    blocks : sequence of (x, y) or (x, y, yaw), optional
+        An arm's blocks on the floor (world frame, m and rad): 4 cm cubes, each reachable
+        by the cup, clear of the pedestal and of the others.
     **options
         Passed to :class:`SimulatedRobot` (``imu``, ``bank``, ``joint_params``)
         and to :meth:`Assembly.to_mjcf` (``ground_friction``, ``self_collision``...).
@@ -58,7 +71,35 @@ def start(
     >>> fbk.accelerometer.shape, round(float(fbk.hardware_receive_time[0]), 3)
     ((16, 3), 0.01)
     >>> robot.close()
+    >>> arm = hebi.start(robot="arm4", blocks=[(0.17, 0.05, 0.0)])
+    >>> hebi.Lookup().get_group_from_family("SEA-Arm").size, arm.truth().holding
+    (4, None)
+    >>> arm.close()
     """
+    from .arm import ARM_ROBOTS, ArmRobot
+
+    if not isinstance(robot, str):
+        raise TypeError(f"robot must be a name, one of {['snake', *ARM_ROBOTS]}, got {robot!r}")
+    if robot in ARM_ROBOTS:
+        if assembly is not None:
+            raise ValueError(f"robot={robot!r} has its own assembly; pass assembly= or robot=")
+        arm = ArmRobot(
+            ARM_ROBOTS[robot],
+            blocks,
+            seed=seed,
+            faults=faults,
+            noise=noise,
+            feedback_frequency=feedback_frequency,
+            command_lifetime=command_lifetime,
+            realtime=realtime,
+            **options,
+        )
+        _register(arm)
+        return arm
+    if robot != "snake":
+        raise ValueError(f"unknown robot {robot!r}; allowed: {['snake', *ARM_ROBOTS]}")
+    if blocks is not None:
+        raise ValueError(f"blocks are for the arms {list(ARM_ROBOTS)}, not robot={robot!r}")
     if isinstance(n_modules, bool) or not isinstance(n_modules, int) or n_modules < 1:
         raise ValueError(f"n_modules must be a positive integer, got {n_modules!r}")
     robot = SimulatedRobot(

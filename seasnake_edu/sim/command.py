@@ -175,6 +175,7 @@ class GroupCommand:
         self._assigned = {}
         self._names = None
         self._families = None
+        self._io = None
         self.clear()
 
     @property
@@ -191,6 +192,17 @@ class GroupCommand:
             self._assigned[name] = False
         self._names = None
         self._families = None
+        self._io = None
+
+    @property
+    def io(self):
+        """The I/O pins of an I/O board (banks ``a``...``f``, pins 1-8), as hebi-py's
+        ``cmd.io.b.set_int(1, 1)``; see :mod:`seasnake_edu.sim.io`."""
+        if self._io is None:
+            from .io import CommandIo
+
+            self._io = CommandIo(self._n)
+        return self._io
 
     def is_set(self, name: str) -> np.ndarray:
         """Boolean (n,) array: for which modules field ``name`` is set."""

@@ -4,7 +4,8 @@ On a real network, ``hebi.Lookup()`` broadcasts and lists the modules that
 answer; here the "network" holds the robots made by
 :func:`seasnake_edu.sim.start` that are not closed, and a Lookup sees the one
 started last. Modules are listed in chain order (head to tail), as the SEA
-Snake's self-discovery reports them.
+Snake's self-discovery reports them, then any other device of the robot (the arm's
+suction I/O board, family ``SEA-Arm-IO``), which a group of its own reaches.
 """
 
 from __future__ import annotations
@@ -129,10 +130,12 @@ class Lookup:
         robot = latest_robot()
         if robot is None:
             return EntryList([])
-        return EntryList(
+        modules = [
             Entry(robot.family, name, mac)
             for name, mac in zip(robot.names, robot.macs, strict=True)
-        )
+        ]
+        devices = [Entry(d.family, d.name, d.mac) for d in getattr(robot, "devices", ())]
+        return EntryList(modules + devices)
 
     def _group(self, indices_of, timeout_ms):
         """Make the group once ``indices_of(robot)`` resolves, else None after the timeout."""
@@ -140,8 +143,10 @@ class Lookup:
         while True:
             robot = latest_robot()
             indices = indices_of(robot) if robot is not None else None
-            if indices is not None:
+            if isinstance(indices, list):
                 return robot.make_group(indices)
+            if indices is not None:  # a device beside the modules (the arm's I/O board)
+                return indices.make_group()
             remaining = deadline - _time.monotonic()
             if remaining <= 0:
                 return None
@@ -161,8 +166,12 @@ class Lookup:
             )
 
         def indices_of(robot):
+            pairs = list(zip(families, names, strict=True))
+            for device in getattr(robot, "devices", ()):
+                if pairs == [(device.family, device.name)] or pairs == [("*", device.name)]:
+                    return device
             out = []
-            for fam, name in zip(families, names, strict=True):
+            for fam, name in pairs:
                 if (fam != "*" and fam != robot.family) or name not in robot.names:
                     return None
                 out.append(robot.names.index(name))
@@ -174,9 +183,14 @@ class Lookup:
         """A group of every module of ``family`` ("*": any), in chain order."""
         if not isinstance(family, str):
             raise TypeError(f"family must be a string, got {family!r}")
-        return self._group(
-            lambda r: list(range(r.size)) if family in ("*", r.family) else None, timeout_ms
-        )
+
+        def indices_of(robot):
+            if family in ("*", robot.family):
+                return list(range(robot.size))
+            found = [d for d in getattr(robot, "devices", ()) if d.family == family]
+            return found[0] if len(found) == 1 else None
+
+        return self._group(indices_of, timeout_ms)
 
     def get_group_from_macs(self, addresses, timeout_ms=None):
         """A group of the modules with these MAC addresses (``"D8:80:39:..."``), in that order."""

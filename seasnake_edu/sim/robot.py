@@ -198,7 +198,7 @@ class SimulatedRobot:
         self.seed = int(seed)
         self.faults = Faults.coerce(faults)
         self.noise = bool(noise)
-        self.world = World(self.assembly, joint_params=joint_params, **mjcf_options)
+        self.world = self._make_world(joint_params, mjcf_options)
         self.names = list(self.assembly.module_names)
         self.family = self.assembly.family
         self.size = len(self.names)
@@ -243,6 +243,10 @@ class SimulatedRobot:
         self.trips: list[float] = []  # times at which the physics diverged (see _trip)
         self.wall_start = _time.monotonic()
         self._sample()  # the state before any step is the first sample
+
+    def _make_world(self, joint_params, mjcf_options) -> World:
+        """The MuJoCo world of the assembly (a subclass adds to it, e.g. the arm's blocks)."""
+        return World(self.assembly, joint_params=joint_params, **mjcf_options)
 
     # ------------------------------------------------------------ properties
     @property

@@ -45,6 +45,9 @@ class World:
     assembly : Assembly
     joint_params : mapping or callable, optional
         Passed to :meth:`Assembly.to_mjcf` (default: the actuator model's).
+    xml : str, optional
+        The MJCF document to compile instead of ``assembly.to_mjcf(...)`` (the assembly's
+        model with more in its world, e.g. the arm's blocks).
     **mjcf_options
         Other :func:`~seasnake_edu.description.mjcf.to_mjcf` options
         (``ground_friction``, ``self_collision``, ``timestep``...).
@@ -72,13 +75,15 @@ class World:
     ([7, 8, 9, 10], [11, 12, 13, 14])
     """
 
-    def __init__(self, assembly, joint_params=None, **mjcf_options):
+    def __init__(self, assembly, joint_params=None, xml=None, **mjcf_options):
         import mujoco
 
         self._mj = mujoco
         _route_mujoco_warnings(mujoco)
         self.assembly = assembly
-        self.xml = assembly.to_mjcf(joint_params=joint_params, **mjcf_options)
+        if xml is None:
+            xml = assembly.to_mjcf(joint_params=joint_params, **mjcf_options)
+        self.xml = xml
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
