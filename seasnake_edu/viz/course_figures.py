@@ -394,6 +394,99 @@ def figure_gait_shapes():
     return fig
 
 
+def figure_gait_equation():
+    """The gait equation on 10 modules: the joint angles over a cycle, and the bends in each
+    plane (the axis signs undone), for the SEA Snake's sidewinding."""
+    from .. import gaits
+
+    plt = _plt()
+    n = 10
+    gait = gaits.get("sidewinding")
+    t = np.linspace(0.0, gait.period, 120)
+    q = gait.angles(t, n)
+    signs = gaits.axis_signs(n)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 3.8))
+    image = left.imshow(
+        q.T,
+        aspect="auto",
+        origin="lower",
+        cmap="RdBu",
+        extent=(0.0, gait.period, 0.5, n + 0.5),
+        vmin=-0.55,
+        vmax=0.55,
+    )
+    fig.colorbar(image, ax=left, label="joint angle θ_i (rad)")
+    left.set(xlabel="time t (s)", ylabel="module i (1 = head)")
+    left.set_title("θ_i: the axis signs flip every second joint of each plane", fontsize=10)
+    for m, style in ((1, "-"), (3, "-"), (2, "--"), (4, "--")):
+        plane = "dorsal" if m % 2 else "lateral"
+        right.plot(t, signs[m - 1] * q[:, m - 1], style, label=f"module {m} ({plane})")
+    right.set(xlabel="time t (s)", ylabel="bend φ_i = s_i θ_i (rad)")
+    right.set_title("φ_i: each wave reaches the next module of its plane later", fontsize=10)
+    right.legend(fontsize=8, ncol=2)
+    right.grid(alpha=0.3)
+    fig.suptitle(
+        f"The gait equation: sidewinding on {n} modules (A_d {gait.dorsal.amplitude:g}, "
+        f"A_l {gait.lateral.amplitude:g} rad, Ω {gait.lateral.spatial:g} rad/module, "
+        f"ω {gait.lateral.temporal:.2f} rad/s, δ π/4)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def figure_gait_parameters():
+    """Sidewinding shapes on 10 modules, seen from above in the virtual chassis, as the
+    amplitudes, the spatial frequency and the phase change (what Lab 7's sweep changes)."""
+    from dataclasses import replace
+
+    from .. import gaits
+    from ..kinematics import SnakeKinematics, in_virtual_chassis, virtual_chassis
+
+    plt = _plt()
+    n = 10
+    kin = SnakeKinematics(snake(n))
+    base = gaits.get("sidewinding")
+
+    def scaled(k):
+        return replace(
+            base,
+            dorsal=replace(base.dorsal, amplitude=base.dorsal.amplitude * k),
+            lateral=replace(base.lateral, amplitude=base.lateral.amplitude * k),
+        )
+
+    def spatial(w):
+        return replace(
+            base, dorsal=replace(base.dorsal, spatial=w), lateral=replace(base.lateral, spatial=w)
+        )
+
+    rows = {
+        "amplitudes ×": [(k, scaled(k)) for k in (0.6, 1.0, 1.6)],
+        "Ω (rad/module)": [(w, spatial(w)) for w in (0.4, 0.6, 0.8)],
+        "δ (rad)": [(d, replace(base, phase=d)) for d in (np.pi / 8, np.pi / 4, np.pi / 2)],
+    }
+    fig, axes = plt.subplots(1, len(rows), figsize=(12, 3.9))
+    for ax, (label, variants) in zip(axes, rows.items(), strict=True):
+        for k, (value, gait) in enumerate(variants):
+            B = kin.body_frames(gait.angles(0.0, n))
+            P = in_virtual_chassis(B, virtual_chassis(B[:, :3, 3]))[:, :3, 3]
+            colour = plt.cm.viridis(k / len(variants))
+            ax.plot(P[:, 0], P[:, 1], "-o", ms=3, color=colour, label=f"{label} {value:.2f}")
+            ax.plot(P[0, 0], P[0, 1], "s", color=colour, ms=6)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set(xlabel="x of the chassis (m)", ylabel="y (m)")
+        ax.set_title(f"changing {label.split(' ')[0]}", fontsize=10)
+        ax.legend(fontsize=7, loc="lower right")
+        ax.grid(alpha=0.3)
+    fig.suptitle(
+        "Sidewinding on 10 modules at t = 0, seen from above in the virtual chassis (head "
+        "square): larger amplitudes and a lower Ω make longer, wider waves",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
+
+
 #: Every figure: its file name (without ``.png``) and the function that draws it.
 FIGURES = {
     "module_frames": figure_module_frames,
@@ -402,6 +495,8 @@ FIGURES = {
     "control_strategies": figure_control_strategies,
     "estimator_flow": figure_estimator_flow,
     "gait_shapes": figure_gait_shapes,
+    "gait_equation": figure_gait_equation,
+    "gait_parameters": figure_gait_parameters,
 }
 
 
