@@ -76,7 +76,29 @@ PARAMETERS = {
     "stiction": ("gear", "coulomb_friction", 0.0, 1.0),
     # the firmware's stored spring constant (effort = it x deflection), apart from the true one
     "firmware_spring_constant": ("spring", "calibration", 4.0, 40.0),
+    # The motor's thermal model (ThermalSpec, whose values are assumptions) and its winding's
+    # resistance at 25 °C (MotorSpec). The firmware's winding estimate uses the same values:
+    # it is calibrated for its motor. Ranges: assumption, about 3x either way of the defaults
+    # for the thermal constants (small motors of a few watts, sealed or not), a room from 0
+    # to 40 °C, and the winding within 40-100 ohm (36 V windings of the motor's size).
+    "winding_to_housing": ("thermal", "winding_to_housing", 2.0, 20.0),
+    "housing_to_ambient": ("thermal", "housing_to_ambient", 5.0, 40.0),
+    "winding_capacitance": ("thermal", "winding_capacitance", 0.5, 8.0),
+    "housing_capacitance": ("thermal", "housing_capacitance", 10.0, 100.0),
+    "ambient": ("thermal", "ambient", 0.0, 40.0),
+    "winding_resistance": ("motor", "resistance", 40.0, 100.0),
 }
+
+FAST_SETTLE_STEPS = 20
+"""With ``fast_thermal``, the mechanics count as settled after this many 1 ms steps in a row
+with the motor side slower than :data:`FAST_SETTLE_SPEED`; the mean square current of those
+steps then drives the thermal models alone for the rest of the feedback period."""
+FAST_SETTLE_SPEED = 0.01  # rad/s at the gear output: 10x the velocity noise's std, at rest
+FAST_MIN_PHYSICS = 0.05  # s of full physics at least in every period (a transient's start)
+FAST_TAIL_STEPS = 100
+"""Steps of full physics that end every ``fast_thermal`` period after the thermal models ran
+alone: the motor side moves a little as the winding's resistance has changed, and its back
+EMF would bias ``V / I`` in the feedback by a per cent if this were much shorter."""
 
 
 def check_range(name: str, value, low: float, high: float) -> float:
@@ -184,7 +206,27 @@ class TestStand:
         ``length`` (0.15 m) of the pendulum; and the drivetrain's :data:`PARAMETERS`
         (``spring_stiffness``, ``maxwell_stiffness``, ``relaxation_time``, ``encoder_noise``,
         ``backlash``, ``stiction``, ``firmware_spring_constant``), each within its range,
-        replacing the value of ``drivetrain`` (so a grader can hide them).
+        replacing the value of ``drivetrain`` (so a grader can hide them); the motor's
+        thermal model, the same way: ``winding_to_housing``, ``housing_to_ambient`` (K/W),
+        ``winding_capacitance``, ``housing_capacitance`` (J/K), ``ambient`` (°C) and
+        ``winding_resistance`` (ohm at 25 °C).
+    derating : bool
+        The firmware's thermal derating of the current limit (default on). Simulator only:
+        off, the current limit stays at ``max_current`` however hot the winding, to show
+        what the derating prevents (a module's firmware always derates).
+    fast_thermal : bool
+        Simulator only: a faster-than-real-time path for long heating runs at a slow
+        feedback rate. Each :meth:`advance` runs the full physics until the mechanics has
+        settled (at least :data:`FAST_MIN_PHYSICS`), then advances only the thermal models
+        (plant and firmware estimate, in the firmware's 10 ms steps) for the rest of the
+        call but its last 100 ms, driven by the mean square current of the settled steps
+        and capped, as the motor is, by the derated current limit; the last 100 ms run the
+        full physics again, so that feedback reports currents and voltages of the
+        temperatures it reports. A load that never settles runs the full physics
+        throughout. Against the full physics a stall sequence's winding temperature
+        differs by a few tenths of a kelvin (about a kelvin on the way to 200 °C: the
+        current is held over each skip, while the torque loop lets it sag a little as the
+        copper heats); at 1 Hz feedback the run is 3-5x faster.
 
     Notes
     -----
@@ -216,7 +258,8 @@ class TestStand:
     def __init__(self, load: str = "free", seed: int = 0, noise: bool = True,
                  feedback_frequency: float = 100.0, command_lifetime: int = 250,
                  realtime: bool = False, module=SEA_SNAKE_MODULE,
-                 drivetrain=SEA_SNAKE_DRIVETRAIN, **options):  # fmt: skip
+                 drivetrain=SEA_SNAKE_DRIVETRAIN, derating: bool = True,
+                 fast_thermal: bool = False, **options):  # fmt: skip
         import mujoco
 
         from ..sim.robot import mac_address
@@ -234,6 +277,14 @@ class TestStand:
         drivetrain = drivetrain_with(
             drivetrain, **{k: v for k, v in options.items() if k in PARAMETERS}
         )
+        for name, flag in (("derating", derating), ("fast_thermal", fast_thermal)):
+            if not isinstance(flag, bool | np.bool_):
+                raise TypeError(f"{name} must be True or False, got {flag!r}")
+        self.derating, self.fast_thermal = bool(derating), bool(fast_thermal)
+        self.drivetrain = drivetrain  # the module as built (with its derating, whatever it is)
+        if not derating:  # the derating's span moved out of reach: the limit stays at max
+            off = dataclasses.replace(drivetrain.thermal, derating_start=1e9, winding_limit=2e9)
+            drivetrain = dataclasses.replace(drivetrain, thermal=off)
         self.sizes = {**_SIZES, **{k: check_range(k, v, *SIZE_RANGES[k]) for k, v in sizes.items()}}
         self.load = load
         self.dt = 1.0 / drivetrain.firmware_rate
@@ -247,6 +298,7 @@ class TestStand:
         self._vm = self.model.jnt_dofadr[self.model.joint("motor").id]
         self._vo = self.model.jnt_dofadr[self.model.joint("output").id]
         self.coupling = MujocoCoupling(self.model, self.data, self.bank, ["motor"], ["output"])
+        self._fast_rng = np.random.default_rng([seed, 5])  # the housing sensor in a skip
         self._steps = 0
         self._pending = 0.0
         self.size = 1
@@ -306,10 +358,85 @@ class TestStand:
         self._pending += seconds
         n = int(np.floor(self._pending / self.dt + 1e-9))
         self._pending -= n * self.dt
+        if self.fast_thermal and n * self.dt > 2 * FAST_MIN_PHYSICS:
+            self._advance_fast(n)
+            return
         finite = self.coupling.run(n)
         self._steps += n
         if not finite:
             raise RuntimeError("the actuator model returned a non-finite torque")
+
+    def _advance_fast(self, n: int) -> None:
+        """``n`` steps: full physics until the mechanics settles, then the thermal models
+        alone (see ``fast_thermal``)."""
+        bank, run = self.bank, self.coupling.run
+        minimum = int(round(FAST_MIN_PHYSICS / self.dt))
+        done = still = 0
+        i2_true = i2_sensed = 0.0
+        while done < n:
+            if not run(1):
+                raise RuntimeError("the actuator model returned a non-finite torque")
+            done += 1
+            if abs(float(bank._state["motor_velocity"][0])) < FAST_SETTLE_SPEED:
+                still += 1
+                i2_true += float(bank.current[0]) ** 2
+                i2_sensed += float(bank._sensed_current[0]) ** 2
+            else:
+                still, i2_true, i2_sensed = 0, 0.0, 0.0
+            if still >= FAST_SETTLE_STEPS and done >= minimum:
+                break
+        self._steps += done
+        tail = FAST_TAIL_STEPS  # full physics again at the end: fresh electrical readings
+        if n - done > tail:
+            self._thermal_only((n - done - tail) * self.dt, i2_true / still, i2_sensed / still)
+            self._steps += n - done - tail
+            done = n - tail
+        if not run(n - done):
+            raise RuntimeError("the actuator model returned a non-finite torque")
+        self._steps += n - done
+
+    def _thermal_only(self, seconds: float, i2_true: float, i2_sensed: float) -> None:
+        """Advance the bank's thermal models by ``seconds`` in the firmware's 10 ms steps,
+        with the mechanics and electrics held: the motor draws the mean square current
+        ``i2_true`` (the firmware senses ``i2_sensed``), capped by the derated limit."""
+        bank = self.bank
+        th, motor = bank.drivetrain.thermal, bank.drivetrain.motor
+        r25, alpha = motor.resistance, motor.resistance_temperature_coefficient
+        t_ref = motor.reference_temperature
+        r_wh, r_ha, c_w, c_h = (th.winding_to_housing, th.housing_to_ambient,
+                                th.winding_capacitance, th.housing_capacitance)  # fmt: skip
+        span = th.winding_limit - th.derating_start
+        noise = bank.drivetrain.encoder.temperature_noise if bank.noise else 0.0
+        sensor_noise = bool(noise)  # the firmware's estimate sees the housing sensor's noise
+        held = np.sqrt(i2_true)
+        extra = max(i2_sensed - i2_true, 0.0)  # the current sensor's noise, as the firmware sees
+        tw, th_ = float(bank.thermal.winding[0]), float(bank.thermal.housing[0])
+        ew, eh = float(bank.estimator.winding[0]), float(bank.estimator.housing[0])
+        limit = float(bank.current_limit[0])
+        period = bank.THERMAL_TICKS * bank.tick
+        steps = int(np.floor(seconds / period + 1e-9))
+        last = seconds - steps * period
+        draws = self._fast_rng.standard_normal(steps + 1) if sensor_noise else np.zeros(steps + 1)
+        for k in range(steps + (last > 1e-12)):
+            dt = period if k < steps else last
+            i = min(held, limit)
+            # the plant
+            to_housing = (tw - th_) / r_wh
+            power = i * i * r25 * (1.0 + alpha * (tw - t_ref))
+            tw += dt * (power - to_housing) / c_w
+            th_ += dt * (to_housing - (th_ - th.ambient) / r_ha) / c_h
+            sensed = th_ + noise * draws[k]
+            # the firmware's estimate, against the housing sensor, and its derating
+            power = (i * i + extra) * r25 * (1.0 + alpha * (ew - t_ref))
+            ew += dt * (power - (ew - eh) / r_wh) / c_w
+            eh = sensed
+            limit = th.max_current * min(max((th.winding_limit - ew) / span, 0.0), 1.0)
+        bank.thermal.winding[0], bank.thermal.housing[0] = tw, th_
+        bank.estimator.winding[0], bank.estimator.housing[0] = ew, eh
+        bank._sensed_housing[0] = eh
+        bank.current_limit[0] = limit
+        bank._neg_current_limit[0] = -limit
+        bank._inv_resistance[0] = 1.0 / (r25 * (1.0 + alpha * (tw - t_ref)))
 
     def apply_command(self, cmd) -> None:
         self.bank.apply_command(cmd)

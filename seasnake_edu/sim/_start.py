@@ -144,7 +144,11 @@ def start_stand(load: str = "free", seed: int = 0, **options):
         ``realtime``; the load's sizes (``mass``, ``length``, ``inertia``,
         ``output_inertia``) and the drivetrain's hidden parameters (``spring_stiffness``,
         ``maxwell_stiffness``, ``relaxation_time``, ``encoder_noise``, ``backlash``,
-        ``stiction``, ``firmware_spring_constant``), each checked against its range.
+        ``stiction``, ``firmware_spring_constant``; the motor's thermal model,
+        ``winding_to_housing``, ``housing_to_ambient``, ``winding_capacitance``,
+        ``housing_capacitance``, ``ambient``, and ``winding_resistance``), each checked
+        against its range; ``derating`` (the firmware's thermal derating, on by default)
+        and ``fast_thermal`` (long heating runs faster than real time).
 
     Returns
     -------
