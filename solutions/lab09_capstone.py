@@ -27,9 +27,10 @@
 # 5. Plan a tower from a block layout: which block is the base, the order, the heights.
 # 6. Run the whole task on the robot, measure it, and report what limits it.
 #
-# **Time:** about 4 hours. **Lecture notes:** `course/notes/01_modules_and_kinematics.md`
-# (Jacobians), `course/notes/04_firmware_control.md` (the position loop and its feed-forward)
-# and Lab 8 (`lab08_arm_kinematics.ipynb`: inverse kinematics and the gravity feed-forward).
+# **Time:** about 4 hours. **Lecture notes:** `course/notes/07_differential_kinematics.md`
+# (the arm, inverse kinematics, the sag and its feed-forward),
+# `course/notes/04_firmware_control.md` (the position loop) and Lab 8
+# (`lab08_arm_kinematics.ipynb`: inverse kinematics and the gravity feed-forward).
 # **Hand in:** this notebook (`lab09_capstone.ipynb`) with your code and your report, after
 # Kernel → Restart & Run All.
 #

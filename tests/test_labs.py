@@ -19,7 +19,11 @@ def test_there_are_labs():
         "lab02_virtual_chassis",
         "lab03_sea_torque",
         "lab04_pid",
+        "lab05_thermal",
         "lab06_kalman",
+        "lab07_gaits",
+        "lab08_arm_kinematics",
+        "lab09_capstone",
     ]
 
 

@@ -488,6 +488,104 @@ def figure_gait_parameters():
 
 
 #: Every figure: its file name (without ``.png``) and the function that draws it.
+def _arm_chain_points(kin, q):
+    """An arm's joint centres and end effector (m), from its kinematics at angles q."""
+    return np.vstack([kin.body_positions(q), kin.frame(q, "end_effector")[:3, 3]])
+
+
+def figure_arm_manipulability():
+    """The arm of four modules on a plate: velocity ellipsoids at three poses (unit joint
+    speeds), and Yoshikawa's manipulability as joint 3 straightens the arm."""
+    from ..description import arm
+    from ..kinematics import SnakeKinematics
+
+    plt = _plt()
+    kin = SnakeKinematics(arm(4))
+    poses = {
+        "bent": [0.3, 0.6, 0.9, 0.5],
+        "nearly straight": [0.3, 0.15, 0.1, 0.05],
+        "straight (singular)": [0.3, 0.0, 0.0, 0.0],
+    }
+    fig = plt.figure(figsize=(11.5, 4.6))
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 16))
+    sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
+    everything = []
+    for k, (label, q) in enumerate(poses.items()):
+        points = np.vstack([[0.0, 0.0, 0.01], _arm_chain_points(kin, q)])
+        J = kin.jacobian(q, "end_effector")[:3]
+        U, s, _ = np.linalg.svd(J)
+        w = float(np.prod(s))
+        ax3.plot(*points.T, "o-", color=f"C{k}", label=f"{label}: w = {w * 1e6:.0f} cm³/rad³")
+        shell = np.einsum("ij,jkl->ikl", U * (0.25 * s), sphere) + points[-1][:, None, None]
+        ax3.plot_surface(*shell, color=f"C{k}", alpha=0.3, linewidth=0)
+        everything += [points, shell.reshape(3, -1).T]
+    _equal_3d(ax3, np.vstack(everything), pad=0.01)
+    ax3.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)")
+    ax3.set_title("Velocity ellipsoids (0.25 s of unit joint speeds):\nflat when the arm is "
+                  "straight", fontsize=10)  # fmt: skip
+    ax3.legend(fontsize=7, loc="upper left")
+    ax = fig.add_subplot(1, 2, 2)
+    sweep = np.linspace(-np.pi / 2, np.pi / 2, 121)
+    w = [np.sqrt(max(np.linalg.det(J @ J.T), 0.0)) for J in
+         (kin.jacobian([0.3, 0.6, a, 0.5], "end_effector")[:3] for a in sweep)]  # fmt: skip
+    ax.plot(sweep, np.array(w) * 1e6)
+    ax.set(xlabel="joint 3 angle θ3 (rad), the others (0.3, 0.6, ·, 0.5)",
+           ylabel="manipulability w = √det(J_v J_vᵀ) (cm³/rad³)")  # fmt: skip
+    ax.set_title("Manipulability along a sweep of joint 3", fontsize=10)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def figure_arm_sag():
+    """The pick-and-place arm held by position control alone: the springs deflect by
+    τ_g / k and the cup sags; each spring's share of the sag is its deflection times its
+    lever (J_v δ)."""
+    import pinocchio as pin
+
+    from ..description import suction_arm
+    from ..kinematics import SnakeKinematics
+
+    plt = _plt()
+    robot = suction_arm(4)
+    kin = SnakeKinematics(robot)
+    model = pin.buildModelFromXML(robot.to_urdf())
+    k = SEA_SNAKE_MODULE.spring_constant
+    q = np.array([0.0, 0.3, -0.6, 0.4])
+    tau = pin.computeGeneralizedGravity(model, model.createData(), q)
+    sagged = q - tau / k  # the output turns by -δ, δ = τ / k
+    J = kin.jacobian(q, "end_effector")[:3]
+    fig, (side, bars) = plt.subplots(1, 2, figsize=(11.5, 4.2))
+    for label, angles, style in (
+        ("commanded", q, "o-"),
+        ("sagged (×5)", q + 5 * (sagged - q), "o--"),
+    ):
+        p = _arm_chain_points(kin, angles)
+        side.plot(p[:, 0], p[:, 2], style, label=label)
+    side.add_patch(plt.Rectangle((-0.06, 0.0), 0.12, 0.13, color="0.8", label="pedestal"))
+    side.set(xlabel="x (m)", ylabel="z (m)")
+    side.set_aspect("equal", adjustable="datalim")
+    side.set_title("Side view: the sag, drawn 5 times larger", fontsize=10)
+    side.legend(fontsize=8)
+    side.grid(alpha=0.3)
+    shares = J * (-tau / k)  # column j: the cup's displacement from spring j
+    names = [f"joint {j + 1}\nτ = {tau[j]:.2f} N·m" for j in range(len(q))]
+    x = np.arange(len(q))
+    bars.bar(x - 0.2, shares[2] * 1e3, 0.4, color="C3", label="vertical (z)")
+    bars.bar(x + 0.2, shares[0] * 1e3, 0.4, color="C0", label="along x")
+    bars.set_xticks(x, names)
+    bars.axhline(0.0, color="k", lw=0.8)
+    bars.set(ylabel="the cup's displacement (mm)")
+    total = np.linalg.norm(shares.sum(axis=1)) * 1e3
+    bars.set_title(f"Each spring's share, J_v (−τ/k) with k = {k:g} N·m/rad: {total:.1f} mm "
+                   "in all", fontsize=10)  # fmt: skip
+    bars.legend(fontsize=8)
+    bars.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    return fig
+
+
 FIGURES = {
     "module_frames": figure_module_frames,
     "virtual_chassis": figure_virtual_chassis,
@@ -497,6 +595,8 @@ FIGURES = {
     "gait_shapes": figure_gait_shapes,
     "gait_equation": figure_gait_equation,
     "gait_parameters": figure_gait_parameters,
+    "arm_manipulability": figure_arm_manipulability,
+    "arm_sag": figure_arm_sag,
 }
 
 
