@@ -32,11 +32,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
+#: What a controller reads from each feedback (``--read-feedback``).
+READ_FIELDS = ("position", "velocity", "effort", "deflection", "accelerometer", "gyro",
+               "orientation", "motor_winding_temperature")  # fmt: skip
 
-def full_run(n_modules: int, seconds: float, instrument: bool = False, api: bool = True):
+
+def full_run(n_modules: int, seconds: float, instrument: bool = False, api: bool = True,
+             read_feedback: bool = False):  # fmt: skip
     """One sidewinding run; with ``instrument`` the firmware and the packets are timed and the
     forces the coupling applies at every tick are recorded (for the physics-alone replay);
-    without ``api`` the robot is driven directly (the simulator core)."""
+    without ``api`` the robot is driven directly (the simulator core); with ``read_feedback``
+    the loop reads the fields a controller reads from every feedback (:data:`READ_FIELDS`)."""
     import seasnake_edu.sim as hebi
     from seasnake_edu import gaits
 
@@ -88,6 +94,9 @@ def full_run(n_modules: int, seconds: float, instrument: bool = False, api: bool
         if api:
             group.send_command(cmd)
             fbk = group.get_next_feedback(reuse_fbk=fbk)
+            if read_feedback:
+                for name in READ_FIELDS:
+                    getattr(fbk, name)
         else:
             robot.apply_command(cmd)
             robot.advance(0.01)
@@ -128,6 +137,8 @@ def main():
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--modules", type=int, nargs="+", default=[8, 16, 32])
+    parser.add_argument("--read-feedback", action="store_true",
+                        help="the timed run also reads READ_FIELDS from each feedback")  # fmt: skip
     args = parser.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     print("| modules | full robot (× real time) | physics alone (× real time) | ratio | "
@@ -140,7 +151,9 @@ def main():
         full_run(n, 0.05)  # warm-up: loads (or compiles) the actuator kernel
         full, phys, core, breakdown, replay_error = [], [], [], None, 0.0
         for _ in range(args.repeats):
-            (wall, cpu), sim_t, ticks, *_ = full_run(n, args.seconds)  # the clean, timed run
+            (wall, cpu), sim_t, ticks, *_ = full_run(  # the clean, timed run
+                n, args.seconds, read_feedback=args.read_feedback
+            )
             (c_wall, _), c_sim, *_, q_core = full_run(n, args.seconds, api=False)
             core.append(c_sim / c_wall)
             # the same seeded run again, instrumented, gives the breakdown and the forces

@@ -57,8 +57,8 @@ def test_feedback_is_read_only():
     fbk = sim.GroupFeedback(2)
     with pytest.raises(AttributeError):
         fbk.position = [1.0, 2.0]
-    with pytest.raises(ValueError):
-        fbk.position[0] = 1.0
+    fbk.position[0] = 1.0  # a copy, as hebi-py's: the feedback keeps its value
+    assert fbk.position[0] == 0.0
     fbk.write(position=[1.0, 2.0])
     np.testing.assert_array_equal(fbk.get_position(), [1.0, 2.0])
     with pytest.raises(ValueError, match="shape"):

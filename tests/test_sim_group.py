@@ -122,8 +122,8 @@ def test_reuse_fbk_and_request_info():
     assert info.name == ["M0", "M1", "M2"] and info.family == ["Test"] * 3
 
 
-@pytest.mark.parametrize("value, error", [(0, ValueError), (1500, ValueError), (-1, ValueError),
-                                          ("fast", TypeError)])  # fmt: skip
+@pytest.mark.parametrize("value, error", [(1500, ValueError), (-1, ValueError),
+                                          (np.nan, ValueError), ("fast", TypeError)])  # fmt: skip
 def test_feedback_frequency_bounds(value, error):
     group = sim.Group(RecordingBackend())
     with pytest.raises(error):
@@ -152,4 +152,4 @@ def test_realtime_mode_paces_to_the_wall_clock():
     assert time.perf_counter() - start >= 0.09  # ten periods of 10 ms, never less
     slow = sim.Group(RecordingBackend(), feedback_frequency=2.0, realtime=True)
     assert slow.get_next_feedback(timeout_ms=10) is None  # the first is due in 500 ms
-    assert slow.backend.time == 0.0
+    assert slow.backend.time < 0.1  # the clock's time goes on meanwhile, at the wall's pace

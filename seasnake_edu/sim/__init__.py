@@ -15,6 +15,13 @@ This module holds the API classes (``GroupCommand``, ``GroupFeedback``, ``GroupI
 ``Group``) and HEBI's gains XML format; the simulated robots (the test stand in
 :mod:`seasnake_edu.actuator`, the snake of :func:`start`) are backends of ``Group``.
 
+hebi-py's own ``trajectory`` (``create_trajectory``), ``robot_model`` (``import_from_hrdf``,
+``RobotModel``) and ``Color`` are reached here as through ``hebi`` (hebi-py's implementation,
+imported on first use); ``version`` and ``__version__`` tell the hebi-py API mirrored.
+``hebi.start(realtime=True)`` runs the robot on a real-time clock (a background thread, as
+real modules; :mod:`seasnake_edu.sim.clock`), and ``python -m seasnake_edu.sim script.py``
+runs a hebi-py script on it.
+
 The simulated robot (:class:`SimulatedRobot`, returned by :func:`start`):
 
 * ``robot.truth()`` -> :class:`Truth` of the latest feedback sample: ``time``,
@@ -62,7 +69,7 @@ checked against its range (:data:`seasnake_edu.actuator.stand.PARAMETERS`,
 """
 
 # The simulated snake (imports the API classes above).
-from . import gait_runner, util  # noqa: E402, I001
+from . import gait_runner, util, version  # noqa: E402, I001
 from ._start import start, start_stand  # noqa: E402
 from .command import COMMAND_FIELDS, STRATEGIES, GroupCommand
 from .faults import Faults  # noqa: E402
@@ -100,4 +107,25 @@ __all__ = [
     "load_log",
     "util",
     "gait_runner",
+    "version",
+    "trajectory",
+    "robot_model",
+    "Color",
 ]
+
+__version__ = version.HEBI_PY_VERSION  # as hebi.__version__: the hebi-py API mirrored
+
+# hebi-py's own pure-Python modules, reached here exactly as through ``hebi`` (the same
+# objects: ``seasnake_edu.sim.trajectory is hebi.trajectory``), imported on first use.
+_FROM_HEBI = {"trajectory": "trajectory", "robot_model": "robot_model", "Color": None}
+
+
+def __getattr__(name):
+    if name in _FROM_HEBI:
+        from ._hebi import hebi_module
+
+        module = _FROM_HEBI[name]
+        value = hebi_module(module) if module else getattr(hebi_module(), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

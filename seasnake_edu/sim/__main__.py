@@ -1,12 +1,24 @@
-"""Run a hebi-py script against the simulated snake: ``python -m seasnake_edu.sim SCRIPT [ARGS]``.
+"""Run a hebi-py script against a simulated robot: ``python -m seasnake_edu.sim SCRIPT [ARGS]``.
 
-The script is run as ``__main__`` after a simulated robot has been started, so
-a script that does ``import seasnake_edu.sim as hebi`` and then
-``hebi.Lookup()`` finds it, as it would find real modules on the network.
+The script is run as ``__main__`` after a simulated robot has been started on the real-time
+clock (:mod:`seasnake_edu.sim.clock`), so a script written for real modules, with
+``import seasnake_edu.sim as hebi`` in place of ``import hebi``, runs as it would on them:
+``hebi.Lookup()`` finds the robot, ``time.sleep`` lets it move, feedback handlers are called
+in the background at the feedback frequency.
+
+Robots: ``snake`` (default; family ``SEA-Snake``, modules ``SA01``...), ``arm4``/``arm5``/``arm6``
+(the pick-and-place arm, family ``SEA-Arm``, and its suction I/O board ``SEA-Arm-IO``/
+``Suction``), ``stand`` (one module, ``SEA-Snake``/``SA01``, on a free test stand).
 
 Examples
 --------
 ``python -m seasnake_edu.sim --modules 16 --faults typical my_lab_script.py``
+
+``python -m seasnake_edu.sim --robot arm4 pick.py --speed 2`` (the script's own arguments
+follow its name)
+
+``python -m seasnake_edu.sim --lockstep script.py`` (no clock: each ``get_next_feedback()``
+advances simulated time by one period, as in the notebooks)
 """
 
 from __future__ import annotations
@@ -15,24 +27,37 @@ import argparse
 import runpy
 import sys
 
+ROBOTS = ("snake", "arm4", "arm5", "arm6", "stand")
+
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m seasnake_edu.sim",
-        description="Start a simulated SEA Snake, then run a hebi-py script against it.",
+        description="Start a simulated robot on a real-time clock, then run a hebi-py script "
+        "against it.",
     )
-    parser.add_argument("--modules", type=int, default=16, help="number of modules (16)")
+    parser.add_argument("--robot", default="snake", choices=ROBOTS, help="the robot (snake)")
+    parser.add_argument("--modules", type=int, default=16, help="modules of the snake (16)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (0)")
     parser.add_argument("--faults", default=None, choices=("none", "typical", "thesis"),
                         help="faults to inject (default none)")  # fmt: skip
-    parser.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    clock = parser.add_mutually_exclusive_group()
+    clock.add_argument("--realtime", dest="realtime", action="store_true", default=True,
+                       help="run on the real-time clock (the default)")  # fmt: skip
+    clock.add_argument("--lockstep", dest="realtime", action="store_false",
+                       help="lock-step: time advances only in get_next_feedback()")  # fmt: skip
     parser.add_argument("script", help="the Python script to run")
     parser.add_argument("args", nargs=argparse.REMAINDER, help="the script's arguments")
     args = parser.parse_args(argv)
-    from . import start
+    from . import start, start_stand
 
-    robot = start(n_modules=args.modules, seed=args.seed, faults=args.faults,
-                  realtime=args.realtime)  # fmt: skip
+    if args.robot == "stand":
+        if args.faults not in (None, "none"):
+            parser.error("--faults is for the snake and the arms, not the test stand")
+        robot = start_stand(seed=args.seed, realtime=args.realtime)
+    else:
+        robot = start(n_modules=args.modules, seed=args.seed, faults=args.faults,
+                      realtime=args.realtime, robot=args.robot)  # fmt: skip
     sys.argv = [args.script, *args.args]
     try:
         runpy.run_path(args.script, run_name="__main__")

@@ -28,8 +28,13 @@ def start(
     seed : int
         Seeds all randomness: sensor noise and biases, faults, actuator noise.
     realtime : bool
-        Groups pace simulated time to the wall clock (demos); default lock-step:
-        each ``get_next_feedback()`` advances simulated time by one period.
+        Run the robot on a real-time clock, as real modules (scripts written for hardware,
+        demos): a background thread advances the physics at wall-clock rate from now on,
+        whatever the program does (``time.sleep`` lets it move; commands expire), calls
+        feedback handlers at the feedback frequency, and ``get_next_feedback()`` waits for
+        the next sample (:mod:`seasnake_edu.sim.clock`). Default lock-step (notebooks,
+        grading): each ``get_next_feedback()`` advances simulated time by one period and a
+        run repeats exactly.
     faults : None, bool, str, dict or Faults
         See :class:`~seasnake_edu.sim.Faults` (``"typical"``: 5 % packet loss;
         ``"thesis"``: plus sign-flipped IMUs on modules 3, 6, 7, 12).
@@ -95,6 +100,7 @@ def start(
             **options,
         )
         _register(arm)
+        _start_clock(arm, realtime)
         return arm
     if robot != "snake":
         raise ValueError(f"unknown robot {robot!r}; allowed: {['snake', *ARM_ROBOTS]}")
@@ -114,7 +120,15 @@ def start(
         **options,
     )
     _register(robot)
+    _start_clock(robot, realtime)
     return robot
+
+
+def _start_clock(robot, realtime):
+    if realtime:
+        from .clock import clock_of
+
+        clock_of(robot).start()
 
 
 def start_stand(load: str = "free", seed: int = 0, **options):
@@ -172,4 +186,5 @@ def start_stand(load: str = "free", seed: int = 0, **options):
 
     stand = TestStand(load=load, seed=seed, **options)
     _register(stand)
+    _start_clock(stand, options.get("realtime", False))
     return stand

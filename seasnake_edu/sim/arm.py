@@ -641,7 +641,12 @@ class SuctionBoard:
         self.robot.suction(bool(np.asarray(bank.get_int(pin)).ravel()[0]))
 
     def fill_feedback(self, fbk):
-        """An I/O board reports no joint: its feedback carries only the times."""
+        """An I/O board reports no joint: its feedback carries the times and the output pin
+        (``fbk.io.b.get_int(1)``: 1 while the vacuum is on)."""
+        io = getattr(fbk, "io", None)
+        if io is not None and hasattr(io.b, "report"):
+            bank, pin = SUCTION_PIN
+            getattr(io, bank).report(pin, int_value=int(self.robot._suction_on))
 
     def set_limp(self, mask):
         """Outputs keep their value when commands stop (the vacuum stays as it was)."""

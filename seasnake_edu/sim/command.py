@@ -8,7 +8,12 @@ Differences from hebi-py, chosen so that mistakes are caught early:
 - the extra field ``pwm`` carries the duty cycle in [-1, 1] for the DirectPWM strategy
   (hebi-py 2.15's ``GroupCommand`` has no such field);
 - :meth:`GroupCommand.is_set` tells which modules a field is set for (hebi-py keeps this
-  private); assigning ``None`` or calling :meth:`clear` unsets it.
+  private); assigning ``None`` or calling :meth:`clear` unsets it;
+- reading a field returns a fresh writable copy, as hebi-py 2.15 does, except ``velocity``
+  and ``effort``, which hebi-py reads as writable views of the command's buffer: a write into
+  such a view is kept by hebi-py but never sent (the field is not marked as set), so here
+  they are read-only views and ``cmd.velocity[0] = 1.0`` raises ``ValueError``; assign the
+  whole field (``cmd.velocity = values``).
 """
 
 from __future__ import annotations
@@ -70,6 +75,7 @@ def _unset_value(dtype):
     return np.nan
 
 
+_VIEW_TARGETS = frozenset({"velocity", "effort"})  # the fields hebi-py reads as views
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 _PLAIN_TARGETS = frozenset({"position", "velocity", "effort"})
 
@@ -132,9 +138,18 @@ class _Field:
     def __get__(self, obj, objtype=None):
         if obj is None:
             return self
-        view = obj._values[self.name].view()
-        view.flags.writeable = False  # assign the whole field so that it is validated
-        return view
+        values = obj._values[self.name]
+        if self.name in _VIEW_TARGETS:
+            # hebi-py hands out a writable view of the command's buffer here (the same array at
+            # each read), but a write into it is never sent (the field is not marked as set):
+            # read-only, so that the mistake raises
+            view = obj._views.get(self.name)
+            if view is None or view.base is not values:
+                view = values.view()
+                view.flags.writeable = False
+                obj._views[self.name] = view
+            return view
+        return values.copy()  # a fresh array at each read, as hebi-py's getters return
 
     def __set__(self, obj, value):
         obj._assign(self.name, value)
@@ -171,11 +186,13 @@ class GroupCommand:
         self._n = module_count(number_of_modules)
         self._settings_serial = 0  # changes whenever a field other than a target may change
         self._values = {}
+        self._views = {}  # read-only views of the fields hebi-py reads as views
         self._set = {}
         self._assigned = {}
         self._names = None
         self._families = None
         self._io = None
+        self._led = None
         self.clear()
 
     @property
@@ -193,6 +210,17 @@ class GroupCommand:
         self._names = None
         self._families = None
         self._io = None
+        self._led = None
+
+    @property
+    def led(self):
+        """The modules' LED: ``cmd.led.color = "red"`` (or a ``hebi.Color``, ``"transparent"``
+        for module control, ``None`` for no LED command); see :mod:`seasnake_edu.sim.led`."""
+        if self._led is None:
+            from .led import CommandLed
+
+            self._led = CommandLed(self._n)
+        return self._led
 
     @property
     def io(self):
@@ -231,7 +259,10 @@ class GroupCommand:
             return
         if name in _PLAIN_TARGETS:  # no limits of their own to check: the quick way
             arr = as_array(name, value, self._n, dtype)
-            self._values[name] = arr
+            if name in _VIEW_TARGETS:
+                self._values[name][...] = arr  # in place: a view read before follows, as hebi-py's
+            else:
+                self._values[name] = arr
             self._assigned[name] = True
             self._set[name] = ~np.isnan(arr)
             return

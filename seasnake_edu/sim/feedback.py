@@ -1,8 +1,17 @@
 """``GroupFeedback``: what a group of modules reports, with hebi-py 2.15's names, shapes, dtypes.
 
-Read-only from Python, like hebi-py: assigning a field raises ``AttributeError`` and the
-arrays returned are read-only views. The simulated robot writes into it through
-:meth:`GroupFeedback.write` (the backend side of the API).
+Assigning a field raises ``AttributeError``, as in hebi-py. Reading one returns what hebi-py
+2.15 returns (measured on its own objects):
+
+* a fresh, writable copy for most fields (``position``, ``deflection``, the temperatures,
+  the times...): ``start = fbk.position`` keeps its values after the next
+  ``get_next_feedback(reuse_fbk=fbk)``, and ``p = fbk.position; p -= 0.1`` changes ``p`` only;
+* a writable view of the feedback's own buffer for the fields in :data:`VIEW_FIELDS`
+  (``velocity``, ``effort``, ``accelerometer``, ``gyro``, ``orientation``...): every read
+  returns the same array, a later ``get_next_feedback(reuse_fbk=fbk)`` changes it, and
+  writing into it changes the feedback object (``.copy()`` it to keep a sample).
+
+The simulated robot writes into it through :meth:`GroupFeedback.write` (the backend side).
 """
 
 from __future__ import annotations
@@ -58,19 +67,34 @@ _ZERO_DEFAULT = {"position", "position_command", "motor_position", "receive_time
                  "transmit_time", "hardware_receive_time", "hardware_transmit_time"}  # fmt: skip
 
 
-class _Readonly:
+VIEW_FIELDS = frozenset({"velocity", "effort", "accelerometer", "gyro", "orientation",
+                         "ar_position", "ar_orientation", "force", "torque"})  # fmt: skip
+"""The fields hebi-py 2.15 reads as a view of the feedback's buffer (the others as copies)."""
+
+
+class _CopyField:
+    """A field read as a fresh, writable copy (hebi-py builds a new array at each read)."""
+
     def __init__(self, name):
         self.name = name
 
     def __get__(self, obj, objtype=None):
         if obj is None:
             return self
-        view = obj._data[self.name].view()
-        view.flags.writeable = False
-        return view
+        return obj._data[self.name].copy()
 
     def __set__(self, obj, value):
         raise AttributeError(f"GroupFeedback.{self.name} is read-only (as in hebi-py)")
+
+
+class _ViewField(_CopyField):
+    """A field read as a writable view of the feedback's own array (as hebi-py's cached
+    views): the same array at every read, refilled by ``get_next_feedback(reuse_fbk=...)``."""
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        return obj._data[self.name]
 
 
 class GroupFeedback:
@@ -82,6 +106,8 @@ class GroupFeedback:
     >>> fbk = hebi.GroupFeedback(4)
     >>> fbk.position.dtype, fbk.velocity.dtype, fbk.orientation.shape
     (dtype('float64'), dtype('float32'), (4, 4))
+    >>> fbk.position is fbk.position, fbk.velocity is fbk.velocity  # a copy; a view
+    (False, True)
     >>> fbk.position = [0, 0, 0, 0]
     Traceback (most recent call last):
         ...
@@ -105,6 +131,8 @@ class GroupFeedback:
             else:
                 fill = 0
             self._data[name] = np.full((self._n, *tail), fill, dtype=dtype)
+        self._led = np.zeros(self._n, dtype=np.uint32)  # packed 0xRRGGBBAA, as hebi-py
+        self._io = None  # I/O pins (ints, floats), made when first reported or read
 
     def write(self, **fields):
         """Backend side: set fields from arrays of shape (n, ...) (converted to hebi's dtype).
@@ -133,6 +161,25 @@ class GroupFeedback:
             raise ValueError("copy_from needs a seasnake_edu GroupFeedback of the same size")
         for name in FEEDBACK_FIELDS:
             self._data[name][...] = other._data[name]
+        self._led[...] = other._led
+        self._io = None if other._io is None else other._io.copy()
+
+    @property
+    def led(self):
+        """The colour each module's LED shows: ``fbk.led.color`` (a list of ``hebi.Color``)."""
+        from .led import FeedbackLed
+
+        return FeedbackLed(self._led)
+
+    @property
+    def io(self):
+        """The I/O pins an I/O board reports (banks ``a``...``f``, pins 1-8), as hebi-py's
+        ``fbk.io.b.get_int(1)``; SEA modules have none (ints 0, floats NaN, none set)."""
+        from .io import FeedbackIo
+
+        if self._io is None:
+            self._io = FeedbackIo(self._n)
+        return self._io
 
     # hebi-py's getters that fill a caller's array
     def _get_into(self, name, array):
@@ -164,4 +211,4 @@ class GroupFeedback:
 
 
 for _name in FEEDBACK_FIELDS:
-    setattr(GroupFeedback, _name, _Readonly(_name))
+    setattr(GroupFeedback, _name, (_ViewField if _name in VIEW_FIELDS else _CopyField)(_name))

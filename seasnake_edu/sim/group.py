@@ -11,19 +11,25 @@ implement it):
 
 In lock-step mode (the default) each :meth:`Group.get_next_feedback` advances simulated time
 by one feedback period, so a control loop runs as fast as the computer allows and repeats
-exactly; its feedback's ``hardware_receive_time`` and friends are simulated time. With
-``realtime=True`` simulated time follows the wall clock instead.
+exactly; its feedback's ``hardware_receive_time`` and friends are simulated time; feedback
+handlers run inside ``get_next_feedback``. With ``realtime=True`` the robot's
+:class:`~seasnake_edu.sim.clock.RealtimeClock` runs the physics at wall-clock rate in a
+background thread, as real modules live on whatever the program does: ``time.sleep`` lets
+the robot move and commands expire, feedback handlers are called from that thread at the
+feedback frequency, ``get_next_feedback`` waits for the next sample.
 """
 
 from __future__ import annotations
 
-import time as _time
+import math
+import threading
 
 import numpy as np
 
 from .command import TARGET_FIELDS, GroupCommand
 from .feedback import GroupFeedback
 from .info import GroupInfo
+from .led import apply_led, led_state
 
 MAX_FEEDBACK_FREQUENCY = 1000.0
 
@@ -55,14 +61,21 @@ class Group:
     command_lifetime : int, optional
         ms after which targets expire and the modules go limp; 0 keeps them forever.
     realtime : bool, optional
-        Pace simulated time to the wall clock instead of lock-step.
+        Run on the robot's real-time clock (a background thread, as on real modules) instead
+        of lock-step.
 
     Notes
     -----
-    Feedback handlers run inside :meth:`get_next_feedback` (there is no background thread),
-    after the hooks in ``_feedback_hooks``: that list is where a simulated robot's logger
-    (``start_log``/``stop_log``, added by a subclass) attaches, so that it records every
-    feedback before user code sees it. ``timeout_ms`` matters only in realtime mode.
+    Feedback goes first to the hooks in ``_feedback_hooks``: that list is where a simulated
+    robot's logger (``start_log``/``stop_log``, added by a subclass) attaches, so that it
+    records every feedback before user code sees it. In lock-step mode the hooks and the
+    feedback handlers run inside :meth:`get_next_feedback`; in real-time mode they run in the
+    clock's thread, at every sample, whether or not anyone calls ``get_next_feedback``.
+
+    Where this is stricter than hebi-py 2.15: ``feedback_frequency`` is at most 1000 Hz
+    (hebi-py takes 5000), ``timeout_ms`` must be a number >= 0 (hebi-py passes a negative one
+    on to its C library), and a handler that is not callable raises ``TypeError`` (hebi-py:
+    ``ValueError``).
 
     Examples
     --------
@@ -99,16 +112,29 @@ class Group:
         self._n = int(backend.size)
         self._frequency = 100.0
         self._lifetime_ms = 250
+        self._realtime = bool(realtime)
+        self._clock = None
+        self._next_due = None  # simulated time of the next real-time sample (None: no feedback)
         self.feedback_frequency = feedback_frequency
         self.command_lifetime = command_lifetime
-        self._realtime = bool(realtime)
         self._handlers = []
         self._feedback_hooks = []  # loggers of the simulated robot attach here
+        # held while hooks and handlers run, so that clear_feedback_handlers and stop_log
+        # return only once no handler or logger is running any more
+        self._dispatch_lock = threading.RLock()
+        self._arrived = threading.Condition()  # a real-time sample was delivered
+        self._latest = None  # the latest real-time sample, and whether it was read
+        self._latest_read = True
         self._last_target_time = None
         self._expired = True
         self._sequence = 0
-        self._wall_start = None
-        self._sim_start = None
+        if self._realtime:
+            from .clock import clock_of
+
+            self._clock = clock_of(backend)
+            with self._clock.lock:
+                self._schedule()
+            self._clock.attach(self)
 
     # -- properties ----------------------------------------------------------
     @property
@@ -123,20 +149,38 @@ class Group:
 
     @property
     def feedback_frequency(self) -> float:
-        """Feedback rate in Hz (0, 1000]."""
+        """Feedback rate in Hz, in [0, 1000]; 0 stops the feedback (as hebi-py allows).
+
+        With no feedback, :meth:`get_next_feedback` returns None once ``timeout_ms`` has
+        passed (in lock-step mode: once simulated time has advanced by ``timeout_ms``).
+        """
         return self._frequency
 
     @feedback_frequency.setter
     def feedback_frequency(self, value):
+        if isinstance(value, str | bytes):
+            raise TypeError(f"feedback_frequency must be a number in Hz, got {value!r}")
         try:
             f = float(value)
         except (TypeError, ValueError) as err:
             raise TypeError(f"feedback_frequency must be a number in Hz, got {value!r}") from err
-        if not 0 < f <= MAX_FEEDBACK_FREQUENCY:
+        if not 0 <= f <= MAX_FEEDBACK_FREQUENCY:  # (NaN fails it too)
             raise ValueError(
-                f"feedback_frequency must lie in (0, {MAX_FEEDBACK_FREQUENCY:g}] Hz, got {value!r}"
+                f"feedback_frequency must lie in [0, {MAX_FEEDBACK_FREQUENCY:g}] Hz "
+                f"(0: no feedback), got {value!r}"
             )
-        self._frequency = f
+        if self._clock is None:
+            self._frequency = f
+            return
+        with self._clock.lock:
+            self._frequency = f
+            self._schedule()
+        self._clock.changed()
+
+    def _schedule(self):
+        """Real time: the next sample is one period from now (none at 0 Hz)."""
+        f = self._frequency
+        self._next_due = None if f == 0 else float(self._backend.time) + 1.0 / f
 
     @property
     def command_lifetime(self) -> int:
@@ -160,19 +204,42 @@ class Group:
             raise ValueError(f"command is for {size} modules, this group has {self._n} modules")
 
     def send_command(self, group_command) -> bool:
-        """Send a GroupCommand (ours or hebi-py's) to the modules; returns True."""
+        """Send a GroupCommand (ours or hebi-py's) to the modules; returns True.
+
+        In real-time mode the command takes effect at the start of the clock's next physics
+        step (within 1 / feedback_frequency, at most 10 ms): up to two samples taken before
+        it (one unread, one on its way) may still come back without it, as on a bus.
+        """
         self._check_command(group_command)
+        if self._clock is None:
+            self._apply(group_command)
+        else:
+            with self._clock.lock:
+                self._apply(group_command)
+        return True
+
+    def _apply(self, group_command):
         self._backend.apply_command(group_command)
+        apply_led(self._backend, group_command)
         if _has_targets(group_command):
             self._last_target_time = self._backend.time
             self._expired = False
-        return True
 
     def send_command_with_acknowledgement(self, group_command, timeout_ms=None) -> bool:
         """As :meth:`send_command`; the simulated modules always acknowledge."""
         return self.send_command(group_command)
 
     # -- feedback ------------------------------------------------------------
+    def _expiry_time(self):
+        """Simulated time at which the last targets expire (None: they never do, or did)."""
+        if self._lifetime_ms <= 0 or self._expired or self._last_target_time is None:
+            return None
+        return self._last_target_time + self._lifetime_ms / 1000.0
+
+    def _expire(self):
+        self._backend.set_limp(np.ones(self._n, dtype=bool))
+        self._expired = True
+
     def _advance(self, seconds):
         """Advance the backend, letting targets expire at the right instant."""
         remaining = seconds
@@ -190,32 +257,54 @@ class Group:
             remaining -= step
 
     def get_next_feedback(self, timeout_ms=None, reuse_fbk=None):
-        """Advance to the next feedback instant and return the feedback.
+        """The next feedback of the group, or None if none comes within ``timeout_ms``.
 
-        In lock-step mode simulated time advances by ``1 / feedback_frequency``. In realtime
-        mode the call waits for the wall clock; if that would take longer than
-        ``timeout_ms`` it returns None.
+        Parameters
+        ----------
+        timeout_ms : number, optional
+            How long to wait, in ms (default :attr:`DEFAULT_TIMEOUT_MS`, 500).
+        reuse_fbk : GroupFeedback, optional
+            Written into and returned, instead of a new GroupFeedback.
+
+        Returns
+        -------
+        GroupFeedback or None
+
+        Notes
+        -----
+        Lock-step mode: simulated time advances by ``1 / feedback_frequency`` and the sample
+        of that instant is returned (with ``feedback_frequency = 0``, time advances by
+        ``timeout_ms`` and the call returns None). Real-time mode, as hebi-py: the latest
+        sample if it arrived since the last call, else the next one, waiting for it up to
+        ``timeout_ms`` of wall time; so a loop around it runs at the feedback frequency.
         """
         if reuse_fbk is not None:
             if not isinstance(reuse_fbk, GroupFeedback) or reuse_fbk.size != self._n:
                 raise ValueError(
                     f"reuse_fbk must be a seasnake_edu GroupFeedback of size {self._n}"
                 )
-        period = 1.0 / self._frequency
-        if self._realtime:
-            if self._wall_start is None:
-                self._wall_start, self._sim_start = _time.perf_counter(), self._backend.time
-            due = self._wall_start + (self._backend.time + period - self._sim_start)
-            wait = due - _time.perf_counter()
-            timeout = (self.DEFAULT_TIMEOUT_MS if timeout_ms is None else timeout_ms) / 1000.0
-            if wait > timeout:
-                _time.sleep(max(timeout, 0.0))
-                return None
-            if wait > 0:
-                _time.sleep(wait)
-        self._advance(period)
+        timeout = _timeout_seconds(timeout_ms, self.DEFAULT_TIMEOUT_MS)
+        if self._clock is not None:
+            return self._wait_for_sample(timeout, reuse_fbk)
+        if self._frequency == 0:
+            self._advance(timeout)  # waiting for feedback that never comes: time goes on
+            return None
+        self._advance(1.0 / self._frequency)
         fbk = reuse_fbk if reuse_fbk is not None else GroupFeedback(self._n)
+        self._fill(fbk)
+        with self._dispatch_lock:
+            for hook in list(self._feedback_hooks):
+                hook(fbk)
+            for handler in list(self._handlers):
+                handler(fbk)
+        return fbk
+
+    def _fill(self, fbk):
+        """Write the backend's feedback, LEDs, this group's times and sequence number."""
         self._backend.fill_feedback(fbk)
+        if type(fbk) is GroupFeedback:
+            colors, index = led_state(self._backend)
+            fbk._led[...] = colors[index]
         t = self._backend.time
         self._sequence += 1
         us = np.uint64(round(t * 1e6))
@@ -234,32 +323,100 @@ class Group:
                 "rx_sequence_number": self._sequence,
             },
         )
-        for hook in list(self._feedback_hooks):
-            hook(fbk)
-        for handler in list(self._handlers):
-            handler(fbk)
+
+    # -- the real-time clock's side (its thread; see seasnake_edu.sim.clock) -------
+    def _is_due(self, now: float) -> bool:
+        return self._next_due is not None and self._next_due <= now + 1e-9
+
+    def _take_sample(self):
+        """The sample of this instant (the clock holds its lock); schedules the next one."""
+        fbk = GroupFeedback(self._n)
+        self._fill(fbk)
+        now = float(self._backend.time)
+        period = 1.0 / self._frequency
+        self._next_due += period
+        if self._next_due <= now + 1e-9:  # more than a period behind: the next one from now
+            self._next_due = now + period
+        return self, fbk
+
+    def _deliver(self, fbk):
+        """Hand a sample on: the logger, then ``get_next_feedback``, then the handlers."""
+        with self._dispatch_lock:
+            for hook in list(self._feedback_hooks):
+                hook(fbk)
+            with self._arrived:
+                self._latest, self._latest_read = fbk, False
+                self._arrived.notify_all()
+            handlers = list(self._handlers)
+            if handlers:
+                own = GroupFeedback(self._n)  # the handlers' own copy, as hebi-py's flyweight
+                own.copy_from(fbk)
+                for handler in handlers:
+                    handler(own)
+
+    def _wait_for_sample(self, timeout: float, reuse_fbk):
+        with self._arrived:
+            if self._latest_read:
+                self._arrived.wait_for(lambda: not self._latest_read, timeout)
+            if self._latest_read:
+                error = self._clock.error
+                if error is not None:
+                    raise RuntimeError("the simulated robot's real-time clock failed") from error
+                return None
+            sample, self._latest_read = self._latest, True
+        fbk = reuse_fbk if reuse_fbk is not None else GroupFeedback(self._n)
+        fbk.copy_from(sample)
         return fbk
 
     def add_feedback_handler(self, handler):
-        """Call ``handler(fbk)`` with every feedback (in lock-step: from get_next_feedback)."""
+        """Call ``handler(fbk)`` with every feedback.
+
+        Lock-step: from :meth:`get_next_feedback`. Real time: from the clock's thread at
+        every sample, as hebi-py's background thread does (keep the handler short; a
+        ``threading.Lock`` guards what it shares with the main program). A handler added
+        twice is called once, as in hebi-py.
+        """
         if not callable(handler):
             raise TypeError(f"feedback handler must be callable, got {handler!r}")
-        self._handlers.append(handler)
+        with self._dispatch_lock:
+            if handler not in self._handlers:
+                self._handlers.append(handler)
 
     def clear_feedback_handlers(self):
-        """Remove every feedback handler."""
-        self._handlers.clear()
+        """Remove every feedback handler; none runs any more once this returns."""
+        with self._dispatch_lock:
+            self._handlers.clear()
 
     def request_info(self, timeout_ms=None, reuse_info=None):
         """The modules' settings (gains, control strategy, spring constant) as a GroupInfo."""
         names = list(getattr(self._backend, "names", [f"SA{i + 1:02d}" for i in range(self._n)]))
         family = getattr(self._backend, "family", "SEA-Snake")
-        return GroupInfo(self._n, self._backend.info(), names=names, family=family)
+        if self._clock is None:
+            values = self._backend.info()
+        else:
+            with self._clock.lock:
+                values = self._backend.info()
+        return GroupInfo(self._n, values, names=names, family=family)
 
     def __repr__(self):
         return (f"Group(size={self._n}, feedback_frequency={self._frequency:g} Hz, "
                 f"command_lifetime={self._lifetime_ms} ms, "
                 f"time={self._backend.time:.3f} s)")  # fmt: skip
+
+
+def _timeout_seconds(timeout_ms, default_ms) -> float:
+    """``timeout_ms`` (None: the default) as seconds; a clear error for anything else."""
+    if timeout_ms is None:
+        return default_ms / 1000.0
+    if isinstance(timeout_ms, bool | str | bytes):
+        raise ValueError(f"timeout_ms must be a number of ms >= 0, got {timeout_ms!r}")
+    try:
+        value = float(timeout_ms)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"timeout_ms must be a number of ms >= 0, got {timeout_ms!r}") from err
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"timeout_ms must be a finite number of ms >= 0, got {timeout_ms!r}")
+    return value / 1000.0
 
 
 def _has_targets(cmd) -> bool:

@@ -1,4 +1,7 @@
-"""``GroupInfo``: the modules' settings (gains, strategy, spring constant), read-only."""
+"""``GroupInfo``: the modules' settings (gains, strategy, spring constant).
+
+Its fields cannot be assigned; reading one returns a fresh writable copy, as hebi-py 2.15.
+"""
 
 from __future__ import annotations
 
@@ -88,11 +91,9 @@ class GroupInfo:
 
 def _make_getter(name):
     def get(self):
-        view = self._data[name].view()
-        view.flags.writeable = False
-        return view
+        return self._data[name].copy()  # a fresh array at each read, as hebi-py's getters
 
-    return property(get, doc=f"{name} of every module (read-only)")
+    return property(get, doc=f"{name} of every module (a copy; the field cannot be assigned)")
 
 
 for _name in INFO_FIELDS:

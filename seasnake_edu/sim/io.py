@@ -92,3 +92,67 @@ class CommandIo:
     @property
     def banks(self) -> tuple:
         return tuple(getattr(self, name) for name in BANKS)
+
+
+class FeedbackIoBank:
+    """One bank of eight pins as an I/O board reports them (``fbk.io.b``); read-only.
+
+    The backend side writes through :meth:`report`.
+    """
+
+    def __init__(self, n: int, name: str):
+        self._n, self._name = n, name
+        self._ints = np.zeros((len(PINS), n), dtype=np.int64)
+        self._floats = np.full((len(PINS), n), np.nan)
+        self._has_int = np.zeros((len(PINS), n), dtype=bool)
+
+    _pin = CommandIoBank._pin
+
+    def get_int(self, pin: int) -> np.ndarray:
+        return self._ints[self._pin(pin)].copy()
+
+    def has_int(self, pin: int) -> np.ndarray:
+        return self._has_int[self._pin(pin)].copy()
+
+    def get_float(self, pin: int) -> np.ndarray:
+        return self._floats[self._pin(pin)].copy()
+
+    def has_float(self, pin: int) -> np.ndarray:
+        return ~np.isnan(self._floats[self._pin(pin)])
+
+    def report(self, pin: int, int_value=None, float_value=None):
+        """Backend side: the value a pin reads now (one per module, or one for all)."""
+        i = self._pin(pin)
+        if int_value is not None:
+            self._ints[i] = int_value
+            self._has_int[i] = True
+        if float_value is not None:
+            self._floats[i] = float_value
+
+
+class FeedbackIo:
+    """The six I/O banks ``a`` ... ``f`` of a feedback for ``n`` modules (``fbk.io``).
+
+    Examples
+    --------
+    >>> import seasnake_edu.sim as hebi
+    >>> fbk = hebi.GroupFeedback(1)
+    >>> fbk.io.b.get_int(1).tolist(), fbk.io.b.has_int(1).tolist(), fbk.io.a.get_float(2)
+    ([0], [False], array([nan]))
+    """
+
+    def __init__(self, n: int):
+        self._n = n
+        for name in BANKS:
+            setattr(self, name, FeedbackIoBank(n, name))
+
+    @property
+    def banks(self) -> tuple:
+        return tuple(getattr(self, name) for name in BANKS)
+
+    def copy(self) -> FeedbackIo:
+        out = FeedbackIo(self._n)
+        for mine, theirs in zip(self.banks, out.banks, strict=True):
+            theirs._ints[...], theirs._floats[...] = mine._ints, mine._floats
+            theirs._has_int[...] = mine._has_int
+        return out

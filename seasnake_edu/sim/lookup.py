@@ -125,6 +125,14 @@ class Lookup:
             raise ValueError(f"lookup_frequency must be > 0 Hz, got {value}")
         self._frequency = value
 
+    def reset(self, interfaces=()):
+        """Refresh the lookup to drop stale modules (hebi-py's ``Lookup.reset``).
+
+        The simulated network holds no stale module, so there is nothing to drop; the
+        interfaces (a name or a list of names) are checked and otherwise ignored.
+        """
+        _as_list(interfaces, "interfaces")
+
     @property
     def entrylist(self) -> EntryList:
         robot = latest_robot()

@@ -34,20 +34,22 @@ class SimGroup(Group):
         OSError
             If the directory does not exist (and ``mkdirs`` is False) or is not writable.
         """
-        if self._log is not None:
-            self.stop_log()
-        path = log_path(directory, name, mkdirs)
-        self._log = LogWriter(path, self.size)
-        self._feedback_hooks.append(self._log)
+        with self._dispatch_lock:  # (real time: not while the clock's thread logs a sample)
+            if self._log is not None:
+                self.stop_log()
+            path = log_path(directory, name, mkdirs)
+            self._log = LogWriter(path, self.size)
+            self._feedback_hooks.append(self._log)
         return str(path)
 
     def stop_log(self):
         """Stop logging; returns the log read back as a LogFile (None when not logging)."""
-        if self._log is None:
-            return None
-        writer, self._log = self._log, None
-        if writer in self._feedback_hooks:
-            self._feedback_hooks.remove(writer)
+        with self._dispatch_lock:
+            if self._log is None:
+                return None
+            writer, self._log = self._log, None
+            if writer in self._feedback_hooks:
+                self._feedback_hooks.remove(writer)
         return writer.close()
 
 
@@ -146,7 +148,8 @@ class ModuleView:
 
     def fill_feedback(self, fbk):
         self.robot.fill_feedback(self._full_fbk)
-        fbk.write(**{name: getattr(self._full_fbk, name)[self.idx] for name in FEEDBACK_FIELDS})
+        full = self._full_fbk._data  # the robot's own arrays: no copy made at each read
+        fbk.write(**{name: full[name][self.idx] for name in FEEDBACK_FIELDS})
 
     def set_limp(self, mask):
         mask = np.asarray(mask, dtype=bool)
