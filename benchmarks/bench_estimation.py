@@ -2,30 +2,33 @@
 
 Run from the repository root::
 
-    python benchmarks/bench_estimation.py            # timings (a few seconds)
-    python benchmarks/bench_estimation.py --tables   # and Tables 4.1-4.6 (many minutes)
+    python benchmarks/bench_estimation.py              # timings (a few seconds)
+    python benchmarks/bench_estimation.py --notebook   # and the same in a Jupyter kernel
+    python benchmarks/bench_estimation.py --tables     # and Tables 4.1-4.6 (many minutes)
 
-BLAS is limited to one thread before numpy is imported, so the figures are for
-one core.
+Nothing here sets a BLAS thread count: the figures are what a plain ``python`` process or
+a notebook gets (the estimator itself runs BLAS on one thread during its calls,
+``seasnake_edu.estimation.blas_threads``). Run with ``--no-thread-control`` to see the
+estimator with BLAS's default threads.
 """
 
+import argparse
 import os
+import platform
+import sys
+import time
+from pathlib import Path
 
-for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(var, "1")
-
-import argparse  # noqa: E402
-import platform  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from seasnake_edu.datasets import synthetic_trial  # noqa: E402
-from seasnake_edu.estimation import SnakeEstimator, leave_one_out_distances  # noqa: E402
+from seasnake_edu.estimation import (  # noqa: E402
+    SnakeEstimator,
+    blas_threads,
+    leave_one_out_distances,
+)
 
 
 def time_filters(steps=400, warmup=50, n_modules=16, compiled=True):
@@ -64,48 +67,117 @@ def time_filters(steps=400, warmup=50, n_modules=16, compiled=True):
     return out
 
 
-def time_outliers(m=112, n_sensors=32, repeats=200, seed=0):
-    """Time (s) of the Woodbury and naive leave-one-out distances for the snake's sizes."""
+def time_outliers(m=112, n_encoders=16, n_imu_blocks=32, repeats=200, seed=0):
+    """CPU time (s) of the Woodbury and naive leave-one-out distances at the snake's sizes.
+
+    Two sets of sensors: the 32 IMU blocks of 3 rows alone, and the 16 encoders (blocks of
+    one row) with them. Returns ``{set: {method: seconds}}``.
+    """
     rng = np.random.default_rng(seed)
     A = rng.normal(size=(m, m))
     S = A @ A.T + m * np.eye(m)
     r = rng.normal(size=m)
-    blocks = [16 + 3 * i + np.arange(3) for i in range(n_sensors)]
+    imu = [n_encoders + 3 * i + np.arange(3) for i in range(n_imu_blocks)]
+    encoders = [np.array([i]) for i in range(n_encoders)]
     out = {}
-    for method in ("woodbury", "naive"):
-        leave_one_out_distances(r, S, blocks, method=method)
-        c0 = time.process_time()
-        for _ in range(repeats):
+    for name, blocks in (("IMUs", imu), ("encoders + IMUs", encoders + imu)):
+        out[name] = {}
+        for method in ("woodbury", "naive"):
+            n = repeats if method == "woodbury" else max(repeats // 10, 5)
             leave_one_out_distances(r, S, blocks, method=method)
-        out[method] = (time.process_time() - c0) / repeats
+            c0 = time.process_time()
+            for _ in range(n):
+                leave_one_out_distances(r, S, blocks, method=method)
+            out[name][method] = (time.process_time() - c0) / n
     return out
+
+
+NOTEBOOK_CELL = """
+import time
+from seasnake_edu.datasets import synthetic_trial
+from seasnake_edu.estimation import SnakeEstimator
+trial = synthetic_trial("mixed", duration=450 * 0.02, n_modules=16)
+rates = {}
+for kind in ("ekf", "ukf", "ssukf"):
+    est = SnakeEstimator(16, filter=kind)
+    for k in range(450):
+        if k == 50:
+            t0, c0 = time.perf_counter(), time.process_time()
+        est.update(trial.position[k], trial.accelerometer[k], trial.gyro[k], trial.dt,
+                   trial.commanded_velocity[k])
+    rates[kind] = ((time.perf_counter() - t0) / 400, (time.process_time() - c0) / 400)
+print(rates)
+"""
+
+
+def time_in_notebook(thread_control=True):
+    """The filters' update times measured in a fresh Jupyter kernel (nbclient), as a notebook."""
+    import ast
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    setup = "" if thread_control else "from seasnake_edu.estimation import blas_threads\n"
+    setup += "" if thread_control else "blas_threads.ENABLED = False\n"
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(setup + NOTEBOOK_CELL)]
+    env_before = {k: os.environ.pop(k) for k in list(os.environ) if k.endswith("NUM_THREADS")}
+    try:
+        NotebookClient(nb, timeout=600, kernel_name="python3").execute(
+            cwd=str(Path(__file__).resolve().parents[1])
+        )
+    finally:
+        os.environ.update(env_before)
+    text = "".join(o.get("text", "") for o in nb.cells[0].outputs)
+    return ast.literal_eval(text.strip().splitlines()[-1])
+
+
+def print_rates(rates):
+    print(f"{'filter':<8}{'CPU ms':>9}{'CPU Hz':>9}{'wall ms':>9}{'wall Hz':>9}")
+    for kind, (wall, cpu) in rates.items():
+        cpu_part = f"{1e3 * cpu:>9.2f}{1 / cpu:>9.0f}"
+        print(f"{kind.upper():<8}{cpu_part}{1e3 * wall:>9.2f}{1 / wall:>9.0f}")
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--steps", type=int, default=400)
+    p.add_argument("--notebook", action="store_true", help="also time the filters in a kernel")
+    p.add_argument(
+        "--no-thread-control",
+        action="store_true",
+        help="leave BLAS its default threads inside the estimator (for comparison)",
+    )
     p.add_argument("--tables", action="store_true", help="also compute Tables 4.1-4.6")
     p.add_argument("--duration", type=float, default=60.0)
     p.add_argument("--trials", type=int, default=3)
     args = p.parse_args(argv)
+    control = not args.no_thread_control
+    blas_threads.ENABLED = control
     print(
         f"# {platform.processor() or platform.machine()}, numpy {np.__version__}, "
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
     )
+    set_vars = {k: v for k, v in os.environ.items() if k.endswith("NUM_THREADS")}
+    print(
+        f"thread variables set: {set_vars or 'none'}; BLAS threads outside the estimator: "
+        f"{sorted(set(blas_threads.blas_thread_counts().values()))}; "
+        f"one BLAS thread inside: {control}"
+    )
     print(f"load average at start: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     for compiled, what in ((True, "compiled models"), (False, "numpy models, as without numba")):
-        print(f"\nUpdate time per step, 16 modules (one BLAS thread), {what}:")
-        print(f"{'filter':<8}{'CPU ms':>9}{'CPU Hz':>9}{'wall ms':>9}{'wall Hz':>9}")
-        for kind, (wall, cpu) in time_filters(args.steps, compiled=compiled).items():
-            print(
-                f"{kind.upper():<8}{1e3 * cpu:>9.2f}{1 / cpu:>9.0f}"
-                f"{1e3 * wall:>9.2f}{1 / wall:>9.0f}"
-            )
-    o = time_outliers()
-    print("\nLeave-one-out distances, 32 IMU sensors, 112 measurements (CPU time):")
-    for method, t in o.items():
-        print(f"{method:<10}{1e6 * t:>10.0f} us")
-    print(f"ratio naive / woodbury: {o['naive'] / o['woodbury']:.0f}x")
+        print(f"\nUpdate time per step, 16 modules, {what}:")
+        print_rates(time_filters(args.steps, compiled=compiled))
+    if args.notebook:
+        print("\nUpdate time per step, 16 modules, compiled models, in a Jupyter kernel:")
+        print_rates(time_in_notebook(control))
+    print("\nLeave-one-out distances, 112 measurements (CPU time):")
+    for name, times in time_outliers().items():
+        ratio = times["naive"] / times["woodbury"]
+        print(
+            f"{name:<16} woodbury {1e6 * times['woodbury']:>7.0f} us   "
+            f"naive {1e6 * times['naive']:>7.0f} us   ratio {ratio:.1f}x"
+        )
     print(f"load average at the end: {os.getloadavg()[0]:.1f}")
     if args.tables:
         from seasnake_edu.cli.estimate import print_tables

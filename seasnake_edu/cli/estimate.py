@@ -3,15 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 import time
-
-if "numpy" not in sys.modules:
-    # The filters work on small matrices, where a multi-threaded BLAS only adds overhead
-    # (and contention with other processes); one thread unless the user chose otherwise.
-    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(_var, "1")
 
 TRIAL_SETS = {
     # The report averages three motion-capture trials "driven in a wide variety of speeds

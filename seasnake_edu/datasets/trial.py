@@ -72,6 +72,30 @@ class Trial:
     def duration(self) -> float:
         return float(self.time[-1] - self.time[0] + self.dt)
 
+    @property
+    def estimator_noise(self):
+        """The estimator's noise settings fitted for this trial's ``source``.
+
+        (Not the sensor noise a synthetic trial was made with, which is ``info["noise"]``.)
+
+        :class:`~seasnake_edu.estimation.NoiseSettings` for synthetic trials,
+        :data:`~seasnake_edu.estimation.SIMULATOR_NOISE` for the simulator's (see
+        :func:`~seasnake_edu.estimation.snake_model.noise_for_source`, which raises a
+        ValueError for a source without fitted settings). Pass it on:
+        ``SnakeEstimator(trial.n_modules, noise=trial.estimator_noise)``, or use
+        :meth:`SnakeEstimator.for_trial <seasnake_edu.estimation.SnakeEstimator.for_trial>`.
+
+        Examples
+        --------
+        >>> from seasnake_edu.datasets import synthetic_trial
+        >>> from seasnake_edu.estimation import NoiseSettings
+        >>> synthetic_trial("slither", duration=0.1).estimator_noise == NoiseSettings()
+        True
+        """
+        from ..estimation.snake_model import noise_for_source
+
+        return noise_for_source(self.source)
+
     def head(self, seconds: float) -> Trial:
         """The first ``seconds`` of the trial."""
         k = max(1, int(round(seconds / self.dt)))

@@ -6,14 +6,17 @@
 * outlier detection: :func:`leave_one_out_distances` (Woodbury or naive) and
   :func:`detect_outliers` (Algorithm 1);
 * the snake: :class:`SnakeModel` (process and measurement models) and
-  :class:`SnakeEstimator` (the filter on feedback).
+  :class:`SnakeEstimator` (the filter on feedback); its noise must suit the data:
+  ``SnakeEstimator.for_trial(trial)`` takes the settings fitted for the trial's source
+  (``trial.estimator_noise``, :data:`NOISE_BY_SOURCE`);
+* speed: estimator calls run BLAS on one thread (:mod:`.blas_threads`).
 
 Examples
 --------
 >>> from seasnake_edu.datasets import synthetic_trial
 >>> from seasnake_edu.estimation import SnakeEstimator
 >>> trial = synthetic_trial("slither", duration=0.5)
->>> est = SnakeEstimator(16, filter="ekf")
+>>> est = SnakeEstimator.for_trial(trial, filter="ekf")
 >>> for k in range(trial.n_steps):
 ...     est.update(trial.position[k], trial.accelerometer[k], trial.gyro[k], trial.dt)
 >>> est.joint_angles.shape
@@ -26,7 +29,14 @@ from .filters import ExtendedKalmanFilter, OutlierRejection, UnscentedKalmanFilt
 from .outliers import detect_outliers, leave_one_out_distances, outlier_scores
 from .sigma_points import MerweScaledSigmaPoints, SphericalSimplexSigmaPoints
 from .snake_estimator import FILTERS, SnakeEstimator
-from .snake_model import GRAVITY, SIMULATOR_NOISE, NoiseSettings, SnakeModel
+from .snake_model import (
+    GRAVITY,
+    NOISE_BY_SOURCE,
+    SIMULATOR_NOISE,
+    NoiseSettings,
+    SnakeModel,
+    noise_for_source,
+)
 
 __all__ = [
     "ExtendedKalmanFilter",
@@ -40,6 +50,8 @@ __all__ = [
     "SnakeModel",
     "NoiseSettings",
     "SIMULATOR_NOISE",
+    "NOISE_BY_SOURCE",
+    "noise_for_source",
     "SnakeEstimator",
     "FILTERS",
     "BODY_FRAMES",

@@ -23,7 +23,7 @@ import numpy as np
 
 from . import quaternion as quat
 from .snake_estimator import SnakeEstimator
-from .snake_model import SIMULATOR_NOISE
+from .snake_model import NOISE_BY_SOURCE
 
 MODULES_DROPPED = (3, 6, 7, 12)
 """Modules (numbered from the head) whose feedback the report removes (Tables 4.4, 4.5)."""
@@ -51,13 +51,15 @@ def run_estimator(trial, use_commands=True, skip=0.0, **estimator_args) -> Run:
     prediction (eq. 4.12) and the commanded angles fill encoders missing when
     the filter starts (see :class:`SnakeEstimator`).
     ``skip`` seconds at the start are left out of the mean errors (convergence).
-    Simulator trials get :data:`~seasnake_edu.estimation.snake_model.SIMULATOR_NOISE`
-    unless ``noise`` is given.
+    The estimator gets the noise fitted for the trial's source (``trial.estimator_noise``:
+    :data:`~seasnake_edu.estimation.snake_model.SIMULATOR_NOISE` for simulator trials)
+    unless ``noise`` is given; a trial from a source without fitted settings gets the
+    defaults of :class:`~seasnake_edu.estimation.NoiseSettings`.
     """
     import time
 
-    if "noise" not in estimator_args and trial.source == "simulator":
-        estimator_args["noise"] = SIMULATOR_NOISE
+    if "noise" not in estimator_args and trial.source in NOISE_BY_SOURCE:
+        estimator_args["noise"] = trial.estimator_noise
     yaw0 = float(quat.euler_zyx(trial.true_head_orientation[0])[2])
     est = SnakeEstimator(trial.n_modules, initial_head_yaw=yaw0, **estimator_args)
     T, N = trial.position.shape

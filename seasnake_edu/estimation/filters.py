@@ -25,8 +25,9 @@ state keep it valid: ``constrain(x, P) -> (x, P)`` after every step, and for
 the UKF ``mean_fn(sigmas, Wm)`` for the weighted mean of sigma points.
 
 ``Q`` and ``R`` may be arrays or callables ``Q(x, dt)`` and ``R(x, z)`` (for
-state-based noise, report §4.2.6). With ``vectorized=True``, ``fx`` and ``hx``
-take a batch ``(B, n)`` and return ``(B, ·)``, which the UKF uses for all its
+state-based noise, report §4.2.6); a callable may return a 1-D array, the diagonal of a
+diagonal matrix, which saves the filter the work on the zeros. With ``vectorized=True``,
+``fx`` and ``hx`` take a batch ``(B, n)`` and return ``(B, ·)``, which the UKF uses for all its
 sigma points at once and the EKF for its numerical Jacobians.
 
 Examples
@@ -50,6 +51,7 @@ import warnings
 
 import numpy as np
 
+from .blas_threads import single_blas_thread
 from .linalg import make_spd_factor, spd_inverse, symmetrize
 from .outliers import METHODS, _distances, _flag
 from .sigma_points import MerweScaledSigmaPoints, SphericalSimplexSigmaPoints
@@ -84,6 +86,20 @@ def _sub(M, rows, cols=None):
 def _rows(M, rows):
     """``M[rows]`` for a boolean mask; ``M`` itself when it selects every row."""
     return M if rows.all() else M[np.flatnonzero(rows)]
+
+
+def _noise_rows(R, rows):
+    """Rows (and columns) ``rows`` of a noise matrix, or entries of a diagonal given 1-D."""
+    return _rows(R, rows) if R.ndim == 1 else _sub(R, rows)
+
+
+def _add_noise(M, R):
+    """``M + R`` in place, for a matrix ``R`` or the diagonal of one (1-D); returns ``M``."""
+    if R.ndim == 1:
+        M.flat[:: M.shape[0] + 1] += R
+    else:
+        M += R
+    return M
 
 
 def _check_dt(dt):
@@ -208,12 +224,24 @@ class _KalmanBase:
 
     # ------------------------------------------------------------ helpers
     def _Q(self, dt):
-        Q = self.Q(self.x, dt) if callable(self.Q) else self.Q
-        return np.asarray(Q, dtype=float)
+        """Q for this step: (n, n), or its diagonal (n,) when a callable Q returns one."""
+        if not callable(self.Q):
+            return self.Q
+        Q = np.asarray(self.Q(self.x, dt), dtype=float)
+        if Q.shape not in ((self.dim_x,), (self.dim_x, self.dim_x)):
+            raise ValueError(
+                f"Q must be ({self.dim_x}, {self.dim_x}) or its diagonal ({self.dim_x},), "
+                f"got {Q.shape}"
+            )
+        return Q
 
     def _Rmat(self, z):
+        """R for this z: (m, m), or its diagonal (m,) when a callable R returns one."""
         R = self._R(self.x, z) if callable(self._R) else self._R
-        R = np.atleast_2d(np.asarray(R, dtype=float))
+        R = np.asarray(R, dtype=float)
+        if callable(self._R) and R.shape == (z.size,):
+            return R
+        R = np.atleast_2d(R)
         if R.shape != (z.size, z.size):
             raise ValueError(
                 f"R must be ({z.size}, {z.size}) for a z of {z.size} entries, got {R.shape}"
@@ -286,12 +314,16 @@ class _KalmanBase:
         x_new = x + K @ y
         if H is not None:
             IKH = np.eye(x.size) - K @ H
-            r = np.diagonal(R)
-            # A diagonal R (the usual case): K R = K * r exactly (the other terms are zeros).
-            KR = K * r if np.count_nonzero(R) == np.count_nonzero(r) else K @ R
+            if R.ndim == 1:  # R given by its diagonal
+                KR = K * R
+            else:
+                r = np.diagonal(R)
+                # A diagonal R (the usual case): K R = K * r exactly (the other terms are zeros).
+                KR = K * r if np.count_nonzero(R) == np.count_nonzero(r) else K @ R
             P_new = IKH @ P @ IKH.T + KR @ K.T
         else:
-            P_new = P - K @ S @ K.T
+            # P − K S Kᵀ with K S = Pxz (K = Pxz S⁻¹): one product of the 112-row S fewer.
+            P_new = P - K @ Pxz.T
         return x_new, P_new, K
 
 
@@ -358,6 +390,7 @@ class ExtendedKalmanFilter(_KalmanBase):
         Y = batch_f(X)
         return ((Y[1:] - Y[0]) / h[:, None]).T, Y[0]
 
+    @single_blas_thread
     def predict(self, dt, **fx_args):
         """Propagate ``x`` through ``fx`` and ``P`` through its Jacobian, then add Q."""
         dt = _check_dt(dt)
@@ -367,10 +400,11 @@ class ExtendedKalmanFilter(_KalmanBase):
                 x = np.asarray(self.fx(self.x, dt, **fx_args), dtype=float).ravel()
             else:
                 F, x = self._jacobian(None, self.x, lambda X: self._fx_batch(X, dt, fx_args))
-            P = F @ self.P @ F.T + self._Q(dt)
+            P = _add_noise(F @ self.P @ F.T, self._Q(dt))
         self._commit(x, P)
         return None
 
+    @single_blas_thread
     def update(self, z, R=None):
         """Correct with measurement ``z``; non-finite entries are skipped.
 
@@ -394,14 +428,15 @@ class ExtendedKalmanFilter(_KalmanBase):
                 H, zhat = self._jacobian(None, self.x, self._hx_batch)
             if zhat.size != z.size:
                 raise ValueError(f"z has {z.size} entries but hx gives {zhat.size}")
-            Hu, Ru = _rows(H, used), _sub(Rfull, used)
+            Hu, Ru = _rows(H, used), _noise_rows(Rfull, used)
             y = z[used] - zhat[used]
-            S = symmetrize(Hu @ self.P @ Hu.T + Ru)
+            PHt = self.P @ Hu.T  # also the cross covariance of the gain
+            S = symmetrize(_add_noise(Hu @ PHt, Ru))
             try:
                 keep, flags, Sinv = self._innovate(y, S, used, z.size)
             except (np.linalg.LinAlgError, ValueError):
                 keep, flags, Sinv = np.ones(y.size, bool), np.zeros_like(self.rejected), None
-            Hk, Rk, yk = _rows(Hu, keep), _sub(Ru, keep), y[keep]
+            Hk, Rk, yk = _rows(Hu, keep), _noise_rows(Ru, keep), y[keep]
             Sk = _sub(S, keep)
             self.y, self.S, self.rejected = yk, Sk, flags
             self.used = used.copy()
@@ -411,7 +446,8 @@ class ExtendedKalmanFilter(_KalmanBase):
             if Sinv is None:  # S not positive definite: this step cannot be applied
                 x, P = np.full_like(self.x, np.nan), self.P
             else:
-                x, P, _ = self._gain_update(self.x, self.P, yk, Sk, self.P @ Hk.T, Sinv, Rk, Hk)
+                Pxz = PHt if keep.all() else PHt[:, np.flatnonzero(keep)]
+                x, P, _ = self._gain_update(self.x, self.P, yk, Sk, Pxz, Sinv, Rk, Hk)
         self._commit(x, P)
         return None
 
@@ -491,6 +527,7 @@ class UnscentedKalmanFilter(_KalmanBase):
             return self.Wm @ sigmas
         return np.asarray(self.mean_fn(sigmas, self.Wm), dtype=float)
 
+    @single_blas_thread
     def predict(self, dt, **fx_args):
         """Propagate the sigma points through ``fx``; their weighted mean and covariance, plus Q."""
         dt = _check_dt(dt)
@@ -499,10 +536,11 @@ class UnscentedKalmanFilter(_KalmanBase):
             sf = self._fx_batch(sigmas, dt, fx_args)
             x = self._mean(sf)
             d = sf - x
-            P = (self.Wc[:, None] * d).T @ d + self._Q(dt)
+            P = _add_noise((self.Wc[:, None] * d).T @ d, self._Q(dt))
         self._commit(x, P)
         return None
 
+    @single_blas_thread
     def update(self, z, R=None):
         """Correct with measurement ``z``; non-finite entries are skipped (as in the EKF)."""
         z, used = self._prepare_z(z)
@@ -520,8 +558,8 @@ class UnscentedKalmanFilter(_KalmanBase):
             zp = self.Wm @ Zu
             dz = Zu - zp
             dx = sigmas - self.x
-            Ru = _sub(Rfull, used)
-            S = symmetrize((self.Wc[:, None] * dz).T @ dz + Ru)
+            Ru = _noise_rows(Rfull, used)
+            S = symmetrize(_add_noise((self.Wc[:, None] * dz).T @ dz, Ru))
             Pxz = (self.Wc[:, None] * dx).T @ dz
             y = z[used] - zp
             try:

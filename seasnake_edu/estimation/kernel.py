@@ -465,3 +465,131 @@ def process_batch(X, dt, decay, n, cmd, blend, out):
             o[13 + n + i] = vel
             o[13 + 2 * n + i] = thdd
     return OK
+
+
+@njit(cache=True)
+def process_jacobian(x, dt, decay, n, gain, J):
+    """The process model's Jacobian at one state into ``J`` (13 + 3n, 13 + 3n).
+
+    The same formulas as :meth:`SnakeModel.F <seasnake_edu.estimation.SnakeModel.F>` (its
+    numpy code is the reference): ``decay = e^{−τΔt}`` on the world acceleration, the
+    quaternion step ``q' = u/|u|``, ``u = q ⊗ r(ωΔt)``, the integrators, and ``gain`` (n,)
+    the factor of θ̇ (``1 − λ`` where a command is blended in, else 1).
+    """
+    m = J.shape[0]
+    for i in range(m):
+        for j in range(m):
+            J[i, j] = 0.0
+        J[i, i] = 1.0
+    for i in range(3):
+        J[i, i] = decay
+    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+    v0, v1, v2 = x[7] * dt, x[8] * dt, x[9] * dt
+    angle = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    half = 0.5 * angle
+    if angle < 1e-6:
+        k, dk = 0.5 - angle**2 / 48.0, -1.0 / 24.0
+    else:
+        k = np.sin(half) / angle
+        if angle < 0.1:
+            a2 = angle * angle
+            dk = -1.0 / 24.0 + a2 / 960.0 - a2 * a2 / 107520.0 + a2**3 / 23224320.0
+        else:
+            dk = (half * np.cos(half) - np.sin(half)) / angle**3
+    v = np.array([v0, v1, v2])
+    rw, rx, ry, rz = np.cos(half), k * v0, k * v1, k * v2
+    dr = np.empty((4, 3))
+    for j in range(3):
+        dr[0, j] = -0.5 * k * v[j]
+        for i in range(3):
+            dr[1 + i, j] = (k if i == j else 0.0) + dk * v[i] * v[j]
+    right = np.array([[rw, -rx, -ry, -rz], [rx, rw, rz, -ry], [ry, -rz, rw, rx], [rz, ry, -rx, rw]])
+    left = np.array([[qw, -qx, -qy, -qz], [qx, qw, -qz, qy], [qy, qz, qw, -qx], [qz, -qy, qx, qw]])
+    q = np.array([qw, qx, qy, qz])
+    u = np.zeros(4)
+    for i in range(4):
+        for j in range(4):
+            u[i] += right[i, j] * q[j]
+    nu = np.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + u[3] * u[3])
+    norm_j = np.zeros((4, 4))
+    if nu > 1e-300:
+        for i in range(4):
+            for j in range(4):
+                norm_j[i, j] = ((1.0 if i == j else 0.0) - (u[i] / nu) * (u[j] / nu)) / nu
+    for i in range(4):
+        for j in range(4):
+            s = 0.0
+            for l in range(4):
+                s += norm_j[i, l] * right[l, j]
+            J[3 + i, 3 + j] = s
+    left_dr = np.zeros((4, 3))
+    for i in range(4):
+        for j in range(3):
+            for l in range(4):
+                left_dr[i, j] += left[i, l] * dr[l, j]
+    for i in range(4):
+        for j in range(3):
+            s = 0.0
+            for l in range(4):
+                s += norm_j[i, l] * left_dr[l, j]
+            J[3 + i, 7 + j] = s * dt
+    for i in range(3):
+        J[7 + i, 10 + i] = dt
+    th, thd, thdd = 13, 13 + n, 13 + 2 * n
+    for i in range(n):
+        J[th + i, thd + i] = dt
+        J[th + i, thdd + i] = 0.5 * dt * dt
+        J[thd + i, thd + i] = gain[i]
+        J[thd + i, thdd + i] = gain[i] * dt
+
+
+@njit(cache=True)
+def constrain_quaternion(x, P, s0, radial_var):
+    """:meth:`SnakeModel.constrain <seasnake_edu.estimation.SnakeModel.constrain>` in place.
+
+    The quaternion ``x[s0:s0 + 4]`` normalised, ``P`` mapped through the normalisation's
+    Jacobian ``J = (I − q̂q̂ᵀ)/|q|`` (rows, then columns, as the numpy code) and given back
+    ``radial_var q̂q̂ᵀ``; the numpy code is the reference.
+    """
+    n = P.shape[0]
+    nq = 0.0
+    for i in range(4):
+        nq += x[s0 + i] * x[s0 + i]
+    nq = np.sqrt(nq)
+    qh = np.empty(4)
+    J = np.zeros((4, 4))
+    if not np.isfinite(nq) or nq < 1e-12:
+        qh[0], qh[1], qh[2], qh[3] = 1.0, 0.0, 0.0, 0.0
+        for i in range(4):
+            J[i, i] = 1.0
+    else:
+        for i in range(4):
+            qh[i] = x[s0 + i] / nq
+        for i in range(4):
+            for j in range(4):
+                J[i, j] = ((1.0 if i == j else 0.0) - qh[i] * qh[j]) / nq
+    for i in range(4):
+        x[s0 + i] = qh[i]
+    rows = np.empty((4, n))
+    for i in range(4):
+        for c in range(n):
+            s = 0.0
+            for l in range(4):
+                s += J[i, l] * P[s0 + l, c]
+            rows[i, c] = s
+    for i in range(4):
+        for c in range(n):
+            P[s0 + i, c] = rows[i, c]
+    cols = np.empty((n, 4))
+    for r in range(n):
+        for j in range(4):
+            s = 0.0
+            for l in range(4):
+                s += P[r, s0 + l] * J[j, l]
+            cols[r, j] = s
+    for r in range(n):
+        for j in range(4):
+            P[r, s0 + j] = cols[r, j]
+    for i in range(4):
+        for j in range(4):
+            P[s0 + i, s0 + j] += radial_var * (qh[i] * qh[j])

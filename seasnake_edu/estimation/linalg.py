@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.linalg import lapack
 
@@ -74,8 +76,18 @@ def spd_inverse(S: np.ndarray) -> np.ndarray:
     c, info = lapack.dpotrf(S, lower=1, clean=0)
     if info != 0:
         raise np.linalg.LinAlgError("matrix is not positive definite")
-    inv, info = lapack.dpotri(c, lower=1)
+    inv, info = lapack.dpotri(c, lower=1, overwrite_c=1)
     if info != 0:
         raise np.linalg.LinAlgError("matrix is singular")
-    lower = np.tril(inv)
-    return lower + np.tril(lower, -1).T
+    # Mirror the lower triangle in place: one pass, where two np.tril copies cost more
+    # than potri itself at the filters' 112×112.
+    np.copyto(inv, inv.T, where=_strict_upper(inv.shape[0]))
+    return inv
+
+
+@functools.lru_cache(maxsize=16)
+def _strict_upper(m):
+    """Boolean mask of the strict upper triangle of an m×m matrix (read only, cached)."""
+    mask = np.triu(np.ones((m, m), dtype=bool), 1)
+    mask.flags.writeable = False
+    return mask

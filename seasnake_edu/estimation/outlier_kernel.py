@@ -26,7 +26,7 @@ import numpy as np
 
 from .kernel import AVAILABLE, njit
 
-__all__ = ["AVAILABLE", "woodbury_flags"]
+__all__ = ["AVAILABLE", "woodbury_flags", "woodbury_distances"]
 
 
 @njit(cache=True)
@@ -105,3 +105,49 @@ def woodbury_flags(y, Sinv, local, group_of, n_groups, threshold, n_discard, fla
         sigma = max(inliers.std(), 1e-9 * max(abs(mu), 1.0))
         for i in range(c):
             flags[members[i]] = (dg[i] - mu) ** 2 / sigma**2 > threshold
+
+
+@njit(cache=True)
+def woodbury_distances(y, Sinv, flat, starts, dist):
+    """Leave-one-out distances of blocks of any sizes, into ``dist`` (K,).
+
+    Block ``b`` is the rows ``flat[starts[b]:starts[b + 1]]`` of ``y``; ``dist[b]`` is
+    ``yᵀS⁻¹y − u_bᵀ C_b⁻¹ u_b`` as in :func:`woodbury_flags` (``u = S⁻¹y``, ``C_b`` the
+    block of ``Sinv``), the same arithmetic as the ``"woodbury"`` method of
+    :func:`~seasnake_edu.estimation.leave_one_out_distances` for encoders (blocks of one row)
+    and IMUs (three) together.
+    """
+    m = y.shape[0]
+    u = np.empty(m)
+    for i in range(m):
+        s = 0.0
+        for j in range(m):
+            s += Sinv[i, j] * y[j]
+        u[i] = s
+    d = 0.0
+    for i in range(m):
+        d += y[i] * u[i]
+    K = starts.shape[0] - 1
+    kmax = 0
+    for b in range(K):
+        kmax = max(kmax, starts[b + 1] - starts[b])
+    C_all = np.empty((kmax, kmax))
+    ub_all = np.empty(kmax)
+    sol_all = np.empty(kmax)
+    for b in range(K):
+        lo = starts[b]
+        k = starts[b + 1] - lo
+        if k == 1:  # one row: C is a number
+            r = flat[lo]
+            dist[b] = d - u[r] * u[r] / Sinv[r, r]
+            continue
+        C, ub, sol = C_all[:k, :k], ub_all[:k], sol_all[:k]
+        for i in range(k):
+            ub[i] = u[flat[lo + i]]
+            for j in range(k):
+                C[i, j] = Sinv[flat[lo + i], flat[lo + j]]
+        _solve(C, ub, sol)
+        t = 0.0
+        for i in range(k):
+            t += ub[i] * sol[i]
+        dist[b] = d - t

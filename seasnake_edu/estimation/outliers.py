@@ -36,6 +36,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from .blas_threads import one_blas_thread
 from .linalg import spd_inverse
 
 METHODS = ("woodbury", "naive")
@@ -49,19 +50,30 @@ def _check(residual, S, blocks):
     m = r.shape[0]
     if S.shape != (m, m):
         raise ValueError(f"S must be ({m}, {m}) to match the residual, got {S.shape}")
-    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(S))):
+    if not (np.isfinite(r).all() and np.isfinite(S).all()):
         raise ValueError("residual and S must be finite (drop missing rows first)")
     try:
         idx = [np.asarray(b, dtype=int).ravel() for b in blocks]
     except (TypeError, ValueError) as err:
         raise TypeError(f"blocks must be a list of integer index arrays: {err}") from None
-    for k, b in enumerate(idx):
-        if b.size == 0:
-            raise ValueError(f"block {k} is empty")
-        if b.min() < 0 or b.max() >= m:
-            raise ValueError(f"block {k} has indices outside 0..{m - 1}: {b}")
-        if len(np.unique(b)) != b.size:
-            raise ValueError(f"block {k} repeats an index: {b}")
+    if not idx:
+        return r, S, idx
+    # All blocks checked at once (one pass over their concatenated rows, not one per block).
+    sizes = np.array([b.size for b in idx])
+    owner = np.repeat(np.arange(len(idx)), sizes)
+    flat = np.concatenate(idx)
+    bad = np.flatnonzero(sizes == 0)
+    if bad.size:
+        raise ValueError(f"block {bad[0]} is empty")
+    outside = (flat < 0) | (flat >= m)
+    if outside.any():
+        k = owner[np.argmax(outside)]
+        raise ValueError(f"block {k} has indices outside 0..{m - 1}: {idx[k]}")
+    key = np.sort(owner * m + flat)  # a repeat within a block is a repeated key
+    repeated = np.flatnonzero(key[1:] == key[:-1])
+    if repeated.size:
+        k = key[repeated[0]] // m
+        raise ValueError(f"block {k} repeats an index: {idx[k]}")
     return r, S, idx
 
 
@@ -87,7 +99,8 @@ def leave_one_out_distances(residual, S, blocks, method="woodbury") -> np.ndarra
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     r, S, idx = _check(residual, S, blocks)
-    return _distances(r, S, idx, method)
+    with one_blas_thread():  # small matrices: BLAS threads cost more than they give
+        return _distances(r, S, idx, method)
 
 
 def _distances(r, S, idx, method, Sinv=None):
@@ -114,14 +127,34 @@ def _distances(r, S, idx, method, Sinv=None):
             Sk = S[np.ix_(keep, keep)]
             out[k] = r[keep] @ np.linalg.solve(Sk, r[keep])
         return out
+    if isinstance(idx, np.ndarray):
+        return _woodbury_same_size(r, Sinv, idx)
+    if len(idx) == 0:
+        return np.zeros(0)
+    from . import outlier_kernel  # here: numba is imported only when first needed
+
+    if outlier_kernel.AVAILABLE:  # one compiled call for blocks of any sizes
+        flat = np.concatenate(idx)
+        starts = np.zeros(len(idx) + 1, dtype=np.int64)
+        np.cumsum([b.size for b in idx], out=starts[1:])
+        out = np.empty(len(idx))
+        outlier_kernel.woodbury_distances(r, Sinv, flat, starts, out)
+        return out
+    # numpy: one batched solve per block size (e.g. the encoders' 1, the IMUs' 3)
+    sizes = np.array([b.size for b in idx])
+    out = np.empty(len(idx))
+    for k in np.unique(sizes):
+        members = np.flatnonzero(sizes == k)
+        out[members] = _woodbury_same_size(r, Sinv, np.stack([idx[i] for i in members]))
+    return out
+
+
+def _woodbury_same_size(r, Sinv, B):
+    """Woodbury distances for blocks of one size, the rows of ``B`` (K, k): batched solves."""
     u = Sinv @ r
-    d = r @ u
-    if isinstance(idx, np.ndarray) or len({b.size for b in idx}) == 1:
-        B = np.asarray(idx) if isinstance(idx, np.ndarray) else np.stack(idx)  # one batched solve
-        C = Sinv[B[:, :, None], B[:, None, :]]
-        us = u[B]
-        return d - np.einsum("bi,bi->b", us, np.linalg.solve(C, us[..., None])[..., 0])
-    return np.array([d - u[b] @ np.linalg.solve(Sinv[np.ix_(b, b)], u[b]) for b in idx])
+    C = Sinv[B[:, :, None], B[:, None, :]]
+    us = u[B]
+    return r @ u - np.einsum("bi,bi->b", us, np.linalg.solve(C, us[..., None])[..., 0])
 
 
 def outlier_scores(distances, n_discard=None) -> np.ndarray:
@@ -187,7 +220,8 @@ def detect_outliers(
         raise ValueError(f"threshold must be > 0, got {threshold!r}")
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    d = _distances(*_check(residual, S, blocks), method)
+    with one_blas_thread():  # small matrices: BLAS threads cost more than they give
+        d = _distances(*_check(residual, S, blocks), method)
     if groups is None:
         return _flag(d, threshold, n_discard)
     flags = np.zeros(d.size, dtype=bool)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import quaternion as quat
+from .blas_threads import single_blas_thread
 from .filters import ExtendedKalmanFilter, OutlierRejection, UnscentedKalmanFilter, _check_dt
-from .snake_model import NoiseSettings, SnakeModel
+from .snake_model import NOISE_BY_SOURCE, NoiseSettings, SnakeModel, noise_for_source
 
 FILTERS = ("ekf", "ukf", "ssukf")
 
@@ -55,7 +56,16 @@ class SnakeEstimator:
         (n+2 points) Kalman filter; all share the model and noise.
     body_frame : {"virtual_chassis", "head_orientation_centre", "head"}
     outlier_detection : bool
-    noise : NoiseSettings, optional
+    noise : NoiseSettings or str, optional
+        Process and measurement noise. They must suit the data: the defaults of
+        :class:`NoiseSettings` were tuned on the synthetic trials, and the simulator's
+        feedback needs :data:`~seasnake_edu.estimation.SIMULATOR_NOISE` (with the
+        synthetic defaults its pitch and yaw errors are about twice as large). A trial carries
+        the settings fitted for its source, ``trial.estimator_noise``: build the estimator
+        with :meth:`for_trial`, or pass ``noise=trial.estimator_noise``, or a source's
+        name (``"synthetic"``, ``"simulator"``;
+        :data:`~seasnake_edu.estimation.NOISE_BY_SOURCE`).
+        Default: the synthetic settings.
     noise_adjustment : bool
         State-based noise (report §4.2.6).
     outlier_threshold : float
@@ -107,11 +117,17 @@ class SnakeEstimator:
         Which accelerometers (column 0) and gyros (column 1) outlier
         detection excluded at the last update.
 
+    Speed: each :meth:`update` runs BLAS on one thread and restores the process's
+    thread count afterwards (:mod:`~seasnake_edu.estimation.blas_threads`): at these
+    matrix sizes BLAS threads cost more than they give, ten times more on a busy machine.
+
     Examples
     --------
     >>> from seasnake_edu.datasets import synthetic_trial
     >>> trial = synthetic_trial("sidewind_right", duration=1.0)
-    >>> est = SnakeEstimator(16)
+    >>> est = SnakeEstimator.for_trial(trial)       # the noise fitted for the trial's source
+    >>> est.model.noise == trial.estimator_noise
+    True
     >>> for k in range(trial.n_steps):
     ...     est.update(trial.position[k], trial.accelerometer[k], trial.gyro[k], trial.dt)
     >>> est.head_orientation.shape, est.joint_angles.shape
@@ -136,10 +152,19 @@ class SnakeEstimator:
     ):
         if filter not in FILTERS:
             raise ValueError(f"filter must be one of {FILTERS}, got {filter!r}")
+        if noise is None:
+            noise = NoiseSettings()
+        elif isinstance(noise, str):
+            noise = noise_for_source(noise)
+        elif not isinstance(noise, NoiseSettings):
+            raise TypeError(
+                "noise must be a NoiseSettings, a source's name "
+                f"({sorted(NOISE_BY_SOURCE)}) or None, got {type(noise).__name__}"
+            )
         self.model = SnakeModel(
             n_modules,
             body_frame,
-            noise or NoiseSettings(),
+            noise,
             noise_adjustment,
             damping,
             command_blend,
@@ -170,14 +195,43 @@ class SnakeEstimator:
         self._guessed = np.zeros(self.n_modules, dtype=bool)  # joints not measured at start
         self._hold_time = 0.0  # time since the (re)start, while some guessed joint is silent
 
+    @classmethod
+    def for_trial(cls, trial, **kwargs):
+        """An estimator for ``trial``: its number of modules and the noise fitted for its source.
+
+        Parameters
+        ----------
+        trial : Trial
+            A trial of :mod:`seasnake_edu.datasets` (synthetic or from the simulator).
+        **kwargs
+            Any other argument of :class:`SnakeEstimator` (``filter``, ``body_frame``...);
+            ``noise`` given here overrides ``trial.estimator_noise``.
+
+        Examples
+        --------
+        >>> from seasnake_edu.datasets import synthetic_trial
+        >>> trial = synthetic_trial("slither", duration=0.2)
+        >>> est = SnakeEstimator.for_trial(trial, filter="ekf")
+        >>> est.n_modules == trial.n_modules, est.filter_name
+        (True, 'ekf')
+        """
+        for attr in ("n_modules", "estimator_noise"):
+            if not hasattr(trial, attr):
+                raise TypeError(f"trial must be a datasets.Trial (it has no {attr!r})")
+        if "n_modules" in kwargs:
+            raise TypeError("for_trial takes the number of modules from the trial")
+        if "noise" not in kwargs:
+            kwargs["noise"] = trial.estimator_noise
+        return cls(trial.n_modules, **kwargs)
+
     # ------------------------------------------------------------ helpers
     def _make_filter(self, x0, P0):
         m = self.model
         common = dict(
             fx=m.fx,
             hx=m.hx,
-            Q=m.Q,
-            R=m.R,
+            Q=m.Q_diagonal,
+            R=m.R_diagonal,
             x0=x0,
             P0=P0,
             vectorized=True,
@@ -200,12 +254,25 @@ class SnakeEstimator:
             )
         return a
 
+    def _reading_limits(self):
+        """:data:`PLAUSIBLE_RANGE` of each entry of z (7N,), built once."""
+        N = self.n_modules
+        key = tuple(PLAUSIBLE_RANGE[k] for k in ("position", "accelerometer", "gyro"))
+        cached = getattr(self, "_limits", None)
+        if cached is None or cached[0] != key:
+            limits = np.concatenate(
+                [np.full(N, key[0]), np.full(3 * N, key[1]), np.full(3 * N, key[2])]
+            )
+            self._limits = cached = (key, limits)
+        return cached[1]
+
     def _initial_state(self, position, accelerometer, commanded_position=None, last_estimate=None):
         return self.model.start_state(
             position, accelerometer, self.initial_head_yaw, commanded_position, last_estimate
         )
 
     # ------------------------------------------------------------- update
+    @single_blas_thread
     def update(
         self, position, accelerometer, gyro, dt, commanded_velocity=None, commanded_position=None
     ):
@@ -237,13 +304,7 @@ class SnakeEstimator:
         if commanded_position is not None:
             commanded_position = self._check("commanded_position", commanded_position, (N,))
         z = np.concatenate([position, accelerometer.ravel(), gyro.ravel()])
-        limit = np.concatenate(
-            [
-                np.full(N, PLAUSIBLE_RANGE["position"]),
-                np.full(3 * N, PLAUSIBLE_RANGE["accelerometer"]),
-                np.full(3 * N, PLAUSIBLE_RANGE["gyro"]),
-            ]
-        )
+        limit = self._reading_limits()
         implausible = np.abs(z) > limit  # NaN compares False: stays missing
         z[implausible] = np.nan
         self.n_implausible += int(implausible.sum())
@@ -270,6 +331,7 @@ class SnakeEstimator:
         )
         self.n_updates += 1
 
+    @single_blas_thread
     def update_from_feedback(self, fbk, dt, commanded_velocity=None, commanded_position=None):
         """:meth:`update` from a hebi-style ``GroupFeedback`` (position, accelerometer, gyro).
 

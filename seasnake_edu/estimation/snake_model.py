@@ -445,6 +445,16 @@ class SnakeModel:
             raise ValueError(f"x must have shape ({self.dim_x},), got {x.shape}")
         dt = float(dt)
         s, N = self.slices, self.n_modules
+        gain = np.ones(N)
+        if commanded_velocity is not None:
+            ok = np.isfinite(np.asarray(commanded_velocity, dtype=float))
+            gain = np.where(ok, 1.0 - self.command_blend, 1.0)
+        if self.compiled and gain.shape == (N,) and np.isfinite(x).all():
+            from . import kernel
+
+            J = np.empty((self.dim_x, self.dim_x))
+            kernel.process_jacobian(x, dt, np.exp(-self.damping * dt), N, gain, J)
+            return J
         J = np.eye(self.dim_x)
         J[s["a"], s["a"]] *= np.exp(-self.damping * dt)
         q, v = x[s["q"]], x[s["w"]] * dt
@@ -486,16 +496,16 @@ class SnakeModel:
         th, thd, thdd = (np.arange(N) + s[key].start for key in ("th", "thd", "thdd"))
         J[th, thd] = dt
         J[th, thdd] = 0.5 * dt * dt
-        gain = np.ones(N)
-        if commanded_velocity is not None:
-            ok = np.isfinite(np.asarray(commanded_velocity, dtype=float))
-            gain = np.where(ok, 1.0 - self.command_blend, 1.0)
         J[thd, thd] = gain
         J[thd, thdd] = gain * dt
         return J
 
     def Q(self, x, dt):
         """Process noise for one step from state ``x`` (§4.2.6 inflation if enabled)."""
+        return np.diag(self.Q_diagonal(x, dt))
+
+    def Q_diagonal(self, x, dt):
+        """The diagonal of :meth:`Q` (n,), which the filters take as it is (Q is diagonal)."""
         d = self._q_density.copy()
         if self.noise_adjustment:
             s, n = self.slices, self.noise
@@ -504,7 +514,8 @@ class SnakeModel:
             d[s["thdd"]] += n.joint_accel_gain * np.minimum(
                 x[s["thdd"]] ** 2 + x[s["thd"]] ** 2, 1e6
             )
-        return np.diag(d * dt)
+        d *= dt
+        return d
 
     # ----------------------------------------------------- measurement model
     def kinematics(self, theta, theta_dot, theta_ddot, previous=None):
@@ -724,6 +735,10 @@ class SnakeModel:
 
     def R(self, x, z):
         """Measurement noise (diagonal); accelerometers inflated by their gyro's reading."""
+        return np.diag(self.R_diagonal(x, z))
+
+    def R_diagonal(self, x, z):
+        """The diagonal of :meth:`R` (m,), which the filters take as it is (R is diagonal)."""
         n, N = self.noise, self.n_modules
         d = np.empty(self.dim_z)
         d[:N] = n.encoder_std**2
@@ -734,7 +749,7 @@ class SnakeModel:
             acc_var = acc_var + n.accelerometer_gyro_gain * np.minimum(mag, 1e3)
         d[N : 4 * N] = np.repeat(acc_var, 3)
         d[4 * N :] = n.gyro_std**2
-        return np.diag(d)
+        return d
 
     def imu_blocks(self):
         """Rows of each accelerometer, then each gyro: the sensors outlier detection tests."""
@@ -752,6 +767,13 @@ class SnakeModel:
         positive definite while the quaternion stays on the unit sphere.
         """
         s = self.slices["q"]
+        if self.compiled and x.shape == (self.dim_x,) and P.shape == (self.dim_x, self.dim_x):
+            from . import kernel
+
+            x = np.array(x, dtype=float)
+            P = np.array(P, dtype=float, order="C")
+            kernel.constrain_quaternion(x, P, s.start, float(radial_var))
+            return x, P
         q = x[s]
         nq = np.linalg.norm(q)
         if not np.isfinite(nq) or nq < 1e-12:
@@ -804,3 +826,48 @@ accelerations 3·10⁴ (rad/s²)²/s) and a filter given them all forgets too fa
 corrupted sensors, so the joint rates keep hand-set densities (3000 (rad/s²)²/s on θ̈,
 1 (rad/s)²/s on θ̇) and the body states those of :class:`NoiseSettings`; the choice was
 made on the same tuning trials."""
+
+NOISE_BY_SOURCE = {"synthetic": NoiseSettings(), "simulator": SIMULATOR_NOISE}
+"""The noise settings fitted for each source of trials (``Trial.source``): the defaults of
+:class:`NoiseSettings` were tuned on the package's synthetic trials, :data:`SIMULATOR_NOISE`
+was fitted to the MuJoCo simulator's 50 Hz feedback. A filter given the other source's
+settings is markedly worse: on the simulator's 60 s sidewinding trial (``mocap_trial
+("sidewinding", seed=11)``, commands blended in) the SSUKF's mean head roll, pitch and yaw
+errors were 3.2°, 2.8°, 9.0° with the synthetic defaults against 2.7°, 1.2°, 4.1° with
+:data:`SIMULATOR_NOISE` (measured 2026-12-17)."""
+
+
+def noise_for_source(source):
+    """The noise settings fitted for trials from ``source`` (see :data:`NOISE_BY_SOURCE`).
+
+    Parameters
+    ----------
+    source : str
+        ``"synthetic"`` or ``"simulator"`` (a trial's ``source``).
+
+    Returns
+    -------
+    NoiseSettings
+
+    Raises
+    ------
+    ValueError
+        For a source no settings were fitted for (real modules, say): pass a
+        :class:`NoiseSettings` of your own, e.g. fitted with
+        :func:`~seasnake_edu.estimation.tuning.fit_noise`.
+
+    Examples
+    --------
+    >>> noise_for_source("simulator") == SIMULATOR_NOISE
+    True
+    >>> noise_for_source("synthetic") == NoiseSettings()
+    True
+    """
+    try:
+        return NOISE_BY_SOURCE[source]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"no noise settings are fitted for trials from {source!r} (known: "
+            f"{sorted(NOISE_BY_SOURCE)}); pass a NoiseSettings of your own, e.g. fitted "
+            "with seasnake_edu.estimation.tuning.fit_noise"
+        ) from None

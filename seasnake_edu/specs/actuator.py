@@ -198,7 +198,13 @@ class ThermalSpec:
     max_current: float = sourced(
         0.75,
         "assumption: 0.75 A driver current limit, above the 48 V stall current at 25 °C "
-        "(0.69 A) so that the stall torque is set by the winding, not by a clamp",
+        "(48 V / 69.9 Ω = 0.69 A) so that the stall torque is set by the winding, not by a "
+        "clamp. It exceeds the 600 mA 'Current (max)' of the report's Table B.1, read here "
+        "as the module's draw from the bus (it is listed under Power beside the 48 V and "
+        "the 40 mA at rest), not as a winding limit: the table's own 7 N·m maximum torque needs "
+        "7 / (349 × 0.0374 N·m/A × 0.75) = 0.72 A in the winding (0.6 A would give "
+        "5.9 N·m), and section B.2.3 says the 48 V supply drives a 36 V motor beyond its "
+        "continuous rating for brief periods, with thermal modelling to keep it safe",
     )
     board_rise: float = sourced(8.0, "assumption: the board sits 8 °C above ambient at rest")
 

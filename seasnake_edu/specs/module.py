@@ -38,7 +38,11 @@ class ModuleSpec:
     max_deflection: float = sourced(0.6, "section B.1.4 of the report (≈0.6 rad)")
     bus_voltage: float = sourced(48.0, f"{REPORT} (power: 48 V)")
     resting_current: float = sourced(0.040, f"{REPORT} (current, resting: 40 mA)")
-    max_current: float = sourced(0.600, f"{REPORT} (current, max: 600 mA)")
+    max_current: float = sourced(
+        0.600,
+        f"{REPORT} (current, max: 600 mA; listed under Power with the 48 V bus, read as "
+        "the module's draw from the bus; the winding's limit is ThermalSpec.max_current)",
+    )
     input_mass_fraction: float = sourced(
         0.4273,
         "assumption: mass split between the input side and the output side of the "

@@ -1,7 +1,7 @@
 """Inertial sensors of the SEA Snake module (3-axis accelerometer and gyro).
 
 The report describes the module's IMU as "a single chip solution with 3-axis
-gyro, 3-axis accelerometer, and 3-axis magnetometer" (section B.1 of the
+gyro, 3-axis accelerometer, and 3-axis magnetometer" (section B.2.4 of the
 report): an InvenSense MPU-9150/9250-class part. Noise densities and
 tolerances are from the MPU-9250 product specification (PS-MPU-9250A-01,
 rev. 1.1, tables 1-3); per-sample noise is density x sqrt(bandwidth) of the
