@@ -110,6 +110,7 @@ __all__ = [
     "version",
     "trajectory",
     "robot_model",
+    "config",
     "Color",
 ]
 
@@ -117,7 +118,12 @@ __version__ = version.HEBI_PY_VERSION  # as hebi.__version__: the hebi-py API mi
 
 # hebi-py's own pure-Python modules, reached here exactly as through ``hebi`` (the same
 # objects: ``seasnake_edu.sim.trajectory is hebi.trajectory``), imported on first use.
-_FROM_HEBI = {"trajectory": "trajectory", "robot_model": "robot_model", "Color": None}
+_FROM_HEBI = {
+    "trajectory": "trajectory",
+    "robot_model": "robot_model",
+    "config": "config",
+    "Color": None,
+}
 
 
 def __getattr__(name):

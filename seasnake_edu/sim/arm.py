@@ -665,3 +665,21 @@ class SuctionBoard:
             command_lifetime=0,
             realtime=self.robot.realtime,
         )
+
+
+# ``hebi.arm`` with ``import seasnake_edu.sim as hebi`` is this module: hebi-py's arm API
+# (create, create_from_config, Goal, Gripper, the plugins) is reached here too, from
+# :mod:`seasnake_edu.sim.hebi_arm`.
+_HEBI_ARM_API = frozenset({
+    "create", "create_from_config", "Arm", "Goal", "EndEffector", "Gripper", "ArmPlugin",
+    "GravCompEffortPlugin", "DynamicCompEffortPlugin", "EffortOffset", "ImpedanceController",
+    "DoubledJointMirror",
+})  # fmt: skip
+
+
+def __getattr__(name):
+    if name in _HEBI_ARM_API:
+        from . import hebi_arm
+
+        return getattr(hebi_arm, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -32,6 +32,14 @@ from .info import GroupInfo
 from .led import apply_led, led_state
 
 MAX_FEEDBACK_FREQUENCY = 1000.0
+REQUEST_LATENCY = 0.001
+LOCKSTEP_LOCK = threading.RLock()
+"""Held while a lock-step group steps, reads or commands its robot: a program may drive its
+groups from several threads (hebi-py's ``Arm.start`` runs one), and the physics of one robot
+must not be stepped by two at once. Every such call advances simulated time, whichever thread
+makes it. (In real-time mode the robot's clock has its own lock.)"""
+"""s from :meth:`Group.send_feedback_request` to its sample (an assumption: one round trip
+on a wired bus, of the order of HEBI's 1 kHz maximum feedback rate)."""
 
 
 def write_fields(fbk, fields: dict) -> None:
@@ -74,8 +82,9 @@ class Group:
 
     Where this is stricter than hebi-py 2.15: ``feedback_frequency`` is at most 1000 Hz
     (hebi-py takes 5000), ``timeout_ms`` must be a number >= 0 (hebi-py passes a negative one
-    on to its C library), and a handler that is not callable raises ``TypeError`` (hebi-py:
-    ``ValueError``).
+    on to its C library), a handler that is not callable raises ``TypeError`` (hebi-py:
+    ``ValueError``), and ``get_next_feedback(reuse_fbk=...)`` takes only our
+    ``GroupFeedback`` (``ValueError`` for hebi-py's own, which only its C library can fill).
 
     Examples
     --------
@@ -128,6 +137,7 @@ class Group:
         self._last_target_time = None
         self._expired = True
         self._sequence = 0
+        self._requested = False  # send_feedback_request() awaits its sample
         if self._realtime:
             from .clock import clock_of
 
@@ -212,7 +222,8 @@ class Group:
         """
         self._check_command(group_command)
         if self._clock is None:
-            self._apply(group_command)
+            with LOCKSTEP_LOCK:
+                self._apply(group_command)
         else:
             with self._clock.lock:
                 self._apply(group_command)
@@ -280,18 +291,28 @@ class Group:
         """
         if reuse_fbk is not None:
             if not isinstance(reuse_fbk, GroupFeedback) or reuse_fbk.size != self._n:
+                # hebi-py's own GroupFeedback is filled by its C library only
                 raise ValueError(
-                    f"reuse_fbk must be a seasnake_edu GroupFeedback of size {self._n}"
+                    f"reuse_fbk must be a seasnake_edu.sim GroupFeedback of size {self._n} "
+                    f"(hebi.GroupFeedback({self._n}) with seasnake_edu.sim as hebi), got "
+                    f"{type(reuse_fbk).__module__}.{type(reuse_fbk).__name__} of size "
+                    f"{getattr(reuse_fbk, 'size', None)}; hebi.arm's Arm is given one by "
+                    "seasnake_edu.sim.arm.create"
                 )
         timeout = _timeout_seconds(timeout_ms, self.DEFAULT_TIMEOUT_MS)
         if self._clock is not None:
             return self._wait_for_sample(timeout, reuse_fbk)
-        if self._frequency == 0:
-            self._advance(timeout)  # waiting for feedback that never comes: time goes on
-            return None
-        self._advance(1.0 / self._frequency)
         fbk = reuse_fbk if reuse_fbk is not None else GroupFeedback(self._n)
-        self._fill(fbk)
+        with LOCKSTEP_LOCK:
+            if self._frequency == 0:
+                if not self._requested:
+                    self._advance(timeout)  # waiting for feedback that never comes: time goes on
+                    return None
+                self._advance(min(timeout, REQUEST_LATENCY))  # the requested sample's round trip
+            else:
+                self._advance(1.0 / self._frequency)
+            self._requested = False
+            self._fill(fbk)
         with self._dispatch_lock:
             for hook in list(self._feedback_hooks):
                 hook(fbk)
@@ -333,6 +354,10 @@ class Group:
         fbk = GroupFeedback(self._n)
         self._fill(fbk)
         now = float(self._backend.time)
+        self._requested = False
+        if self._frequency == 0:  # a requested sample: no periodic one follows
+            self._next_due = None
+            return self, fbk
         period = 1.0 / self._frequency
         self._next_due += period
         if self._next_due <= now + 1e-9:  # more than a period behind: the next one from now
@@ -368,6 +393,24 @@ class Group:
         fbk.copy_from(sample)
         return fbk
 
+    def send_feedback_request(self) -> bool:
+        """Ask the modules for one feedback sample now, as hebi-py's; returns True.
+
+        Meant for ``feedback_frequency = 0`` (no periodic feedback): the next
+        :meth:`get_next_feedback` (and the handlers) then get that one sample,
+        :data:`REQUEST_LATENCY` after the request. While feedback runs periodically the
+        request is met by the next periodic sample (hebi-py would get one sample more).
+        """
+        if self._clock is None:
+            self._requested = True
+            return True
+        with self._clock.lock:
+            self._requested = True
+            if self._frequency == 0 and self._next_due is None:
+                self._next_due = float(self._backend.time) + REQUEST_LATENCY
+        self._clock.changed()
+        return True
+
     def add_feedback_handler(self, handler):
         """Call ``handler(fbk)`` with every feedback.
 
@@ -392,7 +435,8 @@ class Group:
         names = list(getattr(self._backend, "names", [f"SA{i + 1:02d}" for i in range(self._n)]))
         family = getattr(self._backend, "family", "SEA-Snake")
         if self._clock is None:
-            values = self._backend.info()
+            with LOCKSTEP_LOCK:
+                values = self._backend.info()
         else:
             with self._clock.lock:
                 values = self._backend.info()
