@@ -2,12 +2,15 @@
 
 Usage::
 
-    python benchmarks/bench_grading.py            # both labs, 50 submissions, jobs 2
-    python benchmarks/bench_grading.py --n 10     # a quicker look
+    python benchmarks/bench_grading.py                        # every lab, 50 submissions
+    python benchmarks/bench_grading.py --n 10 --labs lab01    # a quicker look
+    python benchmarks/bench_grading.py --no-fork-server       # each kernel started anew
 
 The batch is half solved notebooks, half untouched student notebooks (the
 untouched ones run every cell too, and fail every test). Prints a Markdown
-table for benchmarks/RESULTS.md, with the machine's load average.
+table for benchmarks/RESULTS.md, with the machine's load average. The default
+settings are measured (as root: kernels and tests forked from fork servers, see
+``seasnake_edu/grading/zygote.py``); ``--no-fork-server`` starts every process anew.
 """
 
 from __future__ import annotations
@@ -42,10 +45,10 @@ def batch(master, folder: Path, n: int) -> list[Path]:
     return paths
 
 
-def timed(bundle, subs, out, jobs):
+def timed(bundle, subs, out, jobs, settings):
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
-    rows = grade_batch(bundle, subs, out, Settings(jobs=jobs), progress=False)
+    rows = grade_batch(bundle, subs, out, Settings(jobs=jobs, **settings), progress=False)
     wall = time.perf_counter() - t0
     assert all(r["status"] == "graded" for r in rows), [r["reason"] for r in rows]
     per = [r["result"]["wall_seconds"] for r in rows]
@@ -56,29 +59,38 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--n", type=int, default=50)
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--labs", nargs="*", default=None, help="masters whose names start so")
+    p.add_argument("--no-fork-server", action="store_true", help="start every process anew")
     args = p.parse_args()
+    settings = {"fork_server": False} if args.no_fork_server else {}
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores; "
-        f"sandbox mode {detect_mode()}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
+        f"sandbox mode {detect_mode()}; fork servers {'off' if args.no_fork_server else 'on'}"
+        f" (as root); {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
     )
     print()
     print(
-        "| lab | one at a time: s per submission (solved / untouched) "
+        "| lab | a batch of one: wall s (solved / untouched) "
         f"| batch of {args.n}, --jobs {args.jobs}: wall s | s per submission | load avg |"
     )
     print("|---|---|---|---|---|")
     for master in find_masters(ROOT / "solutions"):
+        if args.labs is not None and not master.name.startswith(tuple(args.labs)):
+            continue
         tmp = Path(tempfile.mkdtemp(prefix="bench-grading-"))
         try:
             bundle = write_bundle(master, tmp / "bundle")
             (tmp / "one").mkdir()
-            singles = batch(master, tmp / "one", 2)
-            _, per_one, _ = timed(bundle, singles, tmp / "out1", jobs=1)
+            solved, untouched = batch(master, tmp / "one", 2)  # each graded alone
+            alone = [
+                timed(bundle, [sub], tmp / f"out-{sub.stem}", 1, settings)[0]
+                for sub in (solved, untouched)
+            ]
             (tmp / "many").mkdir()
             subs = batch(master, tmp / "many", args.n)
-            wall, _, load = timed(bundle, subs, tmp / "out2", jobs=args.jobs)
+            wall, _, load = timed(bundle, subs, tmp / "out2", args.jobs, settings)
             print(
-                f"| {master.name} | {per_one[0]:.1f} / {per_one[1]:.1f} | {wall:.0f} | "
+                f"| {master.name} | {alone[0]:.1f} / {alone[1]:.1f} | {wall:.0f} | "
                 f"{wall / args.n:.2f} | {load:.1f} → {os.getloadavg()[0]:.1f} |",
                 flush=True,
             )

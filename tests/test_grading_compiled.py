@@ -84,3 +84,27 @@ def test_a_jailed_kernel_loads_the_compiled_kernels(tmp_path):
         o.get("text", "") for c in executed.cells if c.cell_type == "code" for o in c.outputs
     )
     assert _stats(text) == {"hits": 1, "misses": 0}
+
+
+LOAD_SAVED = """
+from seasnake_edu.grading import compiled
+from seasnake_edu.actuator import kernel
+loaded = compiled.load_saved()
+ready = len(kernel.tick_mujoco.overloads)  # before any call
+kernel.motor_friction(1e-3, 0.02, 0.05, 0.1, 0.0)
+stats = kernel.motor_friction.stats
+print("NUMBA", {"loaded": loaded, "ready": ready, "misses": sum(stats.cache_misses.values())})
+"""
+
+
+def test_the_saved_kernels_load_without_a_call_and_compile_nothing(tmp_path):
+    # what a fork server does once for its children
+    dest = compiled.copy_cache(tmp_path / "copy", compiled.ready_folders())
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA")}
+    env[compiled.ENV] = str(dest)
+    out = subprocess.run(
+        [sys.executable, "-c", LOAD_SAVED], env=env, capture_output=True, text=True, check=True
+    )
+    stats = _stats(out.stdout)
+    assert stats["loaded"] >= len(compiled._dispatchers()) and stats["ready"] >= 1, stats
+    assert stats["misses"] == 0, stats

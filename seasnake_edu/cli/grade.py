@@ -72,6 +72,12 @@ def register(sub):
         help="grade on a Dask distributed cluster (tcp://HOST:8786): one task per submission, "
         "each graded in a sandbox on its worker's machine",
     )
+    p.add_argument(
+        "--no-fork-server",
+        action="store_true",
+        help="start every kernel and test process anew, instead of forking them from servers "
+        "that have the course's imports done (as root; slower, the same isolation)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -101,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         memory_mb=args.memory_mb,
         jobs=args.jobs,
         mode=args.sandbox,
+        **({"fork_server": False} if args.no_fork_server else {}),
     )
     submissions = _notebooks(args.submissions)
     with tempfile.TemporaryDirectory(prefix="seasnake-grader-") as tmp:

@@ -9,7 +9,9 @@ Grading: :func:`grade_batch` runs each submission in its own sandboxed process
 :mod:`.cgroups`: memory and processes) and kernel (:mod:`.kernel`,
 :mod:`.launcher`), and scores it with the lab's tests, run in a process of their
 own (:mod:`.tester`) that sees the student's work only as plain values
-(:mod:`.plain`).
+(:mod:`.plain`). As root, kernels and test processes are forked from fork servers
+that have the course's imports done (:mod:`.zygote`), each then put in its
+submission's sandbox.
 
 In a lab notebook::
 

@@ -10,6 +10,9 @@ Output folder (created 0700; every file in it 0600, each submission's folder 070
 Each submission gets a scratch folder inside the batch's private (0700) folder,
 removed when it is done, and, as root, a cgroup of its own that limits the
 memory and process count of everything its kernels start (:mod:`.cgroups`).
+What is the same for every submission is prepared once, in that folder: the files
+that replace the references taught questions take away (:mod:`.shortcuts`) and, as
+root, the fork servers its kernels and tests are forked from (:mod:`.zygote`).
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ from .worker import RESULT_MARK
 #: Processes and threads one submission may run at once (its cgroup's ``pids.max``).
 MAX_PROCESSES = 256
 
+#: Submissions from which a batch forks its kernels and tests by default (``Settings``): for
+#: one alone, starting the fork servers costs what they save.
+FORK_SERVER_BATCH = 2
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -46,6 +53,11 @@ class Settings:
     memory_mb: int = 2048
     jobs: int = 1
     mode: str | None = None  # sandbox mode; None: the strongest available
+    #: As root: kernels and tests forked from fork servers that have the course's imports
+    #: done (see :mod:`.zygote`), each in its submission's sandbox; False: each started anew;
+    #: None: forked for a batch of :data:`FORK_SERVER_BATCH` submissions or more (a lone one
+    #: would pay for starting the servers alone).
+    fork_server: bool | None = None
 
     def __post_init__(self):
         for name in ("cell_timeout", "total_timeout"):
@@ -60,6 +72,8 @@ class Settings:
             raise ValueError(
                 f"jobs must be an integer from 1 to {sandbox.MAX_JOBS}, got {self.jobs!r}"
             )
+        if self.fork_server not in (True, False, None):
+            raise ValueError(f"fork_server must be True, False or None, got {self.fork_server!r}")
 
     @property
     def hard_timeout(self) -> float:
@@ -101,7 +115,54 @@ def _cgroup(settings, mode, name):
     return group, ""
 
 
-def _run_one(bundle, sha256, notebook, scratch, settings, mode, slot, cgroup_name):
+def _prepare(spec, private: Path, settings, mode, count: int):
+    """What a batch of ``count`` submissions does once for all: the files that replace each
+    set of taught references (:mod:`.shortcuts`), and, as root (see ``Settings.fork_server``),
+    the fork servers (:mod:`.zygote`). Returns (what the workers read, the servers or None)."""
+    from . import shortcuts
+
+    sets = sorted({tuple(sorted(refs)) for refs in spec.get("teaches", {}).values() if refs})
+    blocked = []
+    for k, refs in enumerate(sets):
+        try:
+            overlays = shortcuts.write(shortcuts.plan(refs), private / f"blocked-{k}-files")
+        except Exception:  # each worker tries again, and says why beside its grade
+            continue
+        blocked.append({"refs": list(refs), "overlays": [list(b) for b in overlays]})
+    prepared = {"fork_servers": {}, "blocked": blocked}
+    forked = settings.fork_server
+    if forked is None:
+        forked = count >= FORK_SERVER_BATCH
+    if mode != "root" or not forked:
+        return prepared, None
+    from . import zygote
+    from .kernel import NUMBA_CACHE, _kernel_env
+    from .worker import KERNEL_AREA, _tester_env
+
+    folder = private / "fork"
+    folder.mkdir(mode=0o700)
+    numba = compiled.ready_folders()
+    servers = zygote.ForkServers(folder, numba)
+    try:
+        home = f"/{KERNEL_AREA}/home"
+        env = _kernel_env(home, f"{home}/{NUMBA_CACHE}" if numba else None)
+        kernel_env = {**env, "MPLBACKEND": zygote.INLINE_BACKEND}
+        prepared["fork_servers"] = {
+            "kernel": servers.start("kernel", "kernel", kernel_env),
+            "tester": servers.start("tester", "tester", _tester_env(jailed=True)),
+        }
+        for k, entry in enumerate(blocked):  # their kernels draw no figures (see worker.py)
+            blocked_env = {**env, "MPLBACKEND": "Agg"}
+            entry["fork_server"] = servers.start(
+                f"blocked{k}", "kernel", blocked_env, entry["overlays"]
+            )
+    except BaseException:
+        servers.close()
+        raise
+    return prepared, servers
+
+
+def _run_one(bundle, sha256, notebook, scratch, settings, mode, slot, cgroup_name, prepared=None):
     args = [
         "--bundle",
         str(bundle),
@@ -126,6 +187,8 @@ def _run_one(bundle, sha256, notebook, scratch, settings, mode, slot, cgroup_nam
     if mode in ("root", "userns"):  # jailed processes get copies of the compiled kernels
         for folder in compiled.ready_folders():
             args += ["--numba-cache", str(folder)]
+    if prepared is not None:
+        args += ["--prepared", str(prepared)]
     group, why_not = _cgroup(settings, mode, cgroup_name)
     if group is not None:
         for procs in group.procs:
@@ -283,6 +346,15 @@ def grade_batch(
     private = Path(tempfile.mkdtemp(prefix="seasnake-batch-"))  # 0700: only the grader's
     shutil.copytree(bundle, private / "bundle")
     sha256 = bundle_hash(private / "bundle")
+    prepared, servers = None, None
+    if mode in ("root", "userns"):
+        try:
+            table, servers = _prepare(spec, private, settings, mode, len(submissions))
+        except BaseException:
+            shutil.rmtree(private, ignore_errors=True)
+            raise
+        prepared = private / "prepared.json"
+        _write_private(prepared, json.dumps(table))
     slots: queue.Queue = queue.Queue()
     for k in range(settings.jobs):
         slots.put(k)
@@ -301,6 +373,7 @@ def grade_batch(
                 mode,
                 slot,
                 f"{run}-{i}",
+                prepared,
             )
         finally:
             slots.put(slot)
@@ -330,6 +403,8 @@ def grade_batch(
     finally:
         if bar is not None:
             bar.close()
+        if servers is not None:
+            servers.close()
         shutil.rmtree(private, ignore_errors=True)
     rows = []
     for i, res in enumerate(results):

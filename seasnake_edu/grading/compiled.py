@@ -34,6 +34,9 @@ KERNEL_MODULES = (
 #: The environment variable that points numba at a copy (see :func:`copy_cache`).
 ENV = "NUMBA_CACHE_DIR"
 
+#: Where in its home a kernel finds its copy of the compiled kernels, if the grader made one.
+NUMBA_CACHE = ".numba"
+
 
 def _dispatchers():
     """Every cached numba dispatcher of :data:`KERNEL_MODULES` (none without numba)."""
@@ -93,6 +96,30 @@ def warm() -> list[str]:
         return []
     _exercise()
     return missing()
+
+
+def load_saved() -> int:
+    """Load into this process every compiled kernel saved for this machine and these sources,
+    compiling none; returns how many were loaded.
+
+    A fork server does this once for all its children (see :mod:`.zygote`), each of which
+    would otherwise load them again (1-2 s a process that runs the test stand or the
+    estimator).
+    """
+    loaded = 0
+    for dispatcher in _dispatchers():
+        codegen = dispatcher.targetctx.codegen()
+        try:
+            saved = dispatcher._cache._cache_file._load_index()
+        except Exception:  # an unreadable index: those kernels load (or compile) when used
+            continue
+        for key in saved:
+            # the key holds the signature, the machine and the bytecode's hash: one saved from
+            # other sources or for another machine is left alone (it would compile afresh)
+            if key == dispatcher._cache._index_key(key[0], codegen):
+                dispatcher.compile(key[0])
+                loaded += 1
+    return loaded
 
 
 _READY: list[Path] | None = None

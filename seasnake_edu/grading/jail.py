@@ -231,7 +231,10 @@ def enter(jail):
 
 
 # --------------------------------------------------------------------- privileges
+PR_SET_PDEATHSIG = 1
+PR_SET_DUMPABLE = 4
 PR_CAPBSET_DROP = 24
+PR_SET_CHILD_SUBREAPER = 36
 PR_SET_NO_NEW_PRIVS = 38
 PR_SET_SECUREBITS = 28
 PR_CAP_AMBIENT = 47
@@ -259,6 +262,12 @@ def _prctl(option, arg2=0, what=""):
     if _libc.prctl(option, ctypes.c_ulong(arg2), 0, 0, 0) != 0:
         err = ctypes.get_errno()
         raise OSError(err, f"prctl({what or option}): {os.strerror(err)}")
+
+
+def not_dumpable():
+    """PR_SET_DUMPABLE 0: no other process of this user may trace this one or read its memory
+    (``/proc/<pid>/mem``, ``ptrace``), and it leaves no core dump."""
+    _prctl(PR_SET_DUMPABLE, 0, what="PR_SET_DUMPABLE")
 
 
 def no_new_privileges():

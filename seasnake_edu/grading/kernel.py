@@ -31,7 +31,7 @@ from pathlib import Path
 
 import nbformat
 
-from . import plain
+from . import compiled, plain
 from .checks import StudentError
 
 #: Restarts allowed per submission before the rest of it is given up.
@@ -86,6 +86,10 @@ class Placement:
         Render figures into the executed notebook (matplotlib's inline backend); without,
         matplotlib draws nothing (its ``Agg`` backend, ``plt.show()`` does nothing), which
         saves the drawing for a kernel whose outputs nobody reads.
+    fork_server : str or None
+        The socket of a :mod:`.zygote` server to fork the kernels from (they are then in
+        the jail, the cgroups and the namespaces of this process as a launched kernel
+        would be); None, or a server that does not answer: launched (see :mod:`.launcher`).
     """
 
     area: str
@@ -94,6 +98,7 @@ class Placement:
     cgroup_procs: tuple[str, ...] = ()
     drop_capabilities: bool = False
     figures: bool = True
+    fork_server: str | None = None
 
     def inside(self, path) -> str:
         """``path`` as the kernel sees it."""
@@ -168,15 +173,13 @@ def _client_class():
 
 
 #: Where in its home a kernel finds its copy of the compiled kernels, if the grader made one.
-NUMBA_CACHE = ".numba"
+NUMBA_CACHE = compiled.NUMBA_CACHE
 
 
 def _kernel_env(home: str, numba_cache: str | None = None) -> dict:
     """The kernel's whole environment (``home`` as the kernel sees it; ``numba_cache``, if
     given, a copy of the compiled kernels as the kernel sees it, see :mod:`.compiled`)."""
     import seasnake_edu
-
-    from . import compiled
 
     package_root = str(Path(seasnake_edu.__file__).resolve().parents[1])
     env = {
@@ -228,6 +231,7 @@ class SubmissionKernel:
             os.chown(self.home, limits.uid, limits.uid)
         self._run_dir = None
         self.client = None
+        self.notes: list[str] = []  # how its kernels were started, when not as asked
 
     # ------------------------------------------------------------ lifecycle
     def _start(self):
@@ -292,6 +296,16 @@ class SubmissionKernel:
             ip=grader_ip,
         )
         km.connection_file = os.path.join(place.private, f"kernel-{os.path.basename(run)}.json")
+        provisioner = None
+        if place.fork_server is not None:
+            from . import zygote
+
+            km.kernel_id = secrets.token_hex(16)
+            provisioner = zygote.provisioner_class()(
+                kernel_id=km.kernel_id, kernel_spec=km.kernel_spec, parent=km
+            )
+            provisioner.fork_server = place.fork_server
+            km.provisioner = provisioner
         # raise_on_iopub_timeout: output still pouring in after the reply is a flood: a timeout
         client = _client_class()(
             self.nb,
@@ -315,6 +329,10 @@ class SubmissionKernel:
         client.start_new_kernel(env=env, cwd=self.home)
         client.start_new_kernel_client()
         self.client = client
+        if provisioner is not None and provisioner.fork_error is not None:
+            note = f"a kernel was started without its fork server ({provisioner.fork_error})"
+            if note not in self.notes:
+                self.notes.append(note)
 
     def _kill(self):
         if self.client is not None:

@@ -25,6 +25,11 @@ In this order, it
    with ``PR_SET_NO_NEW_PRIVS``, so no setuid program gives any back;
 5. sets its limits and replaces itself with ``ipykernel_launcher``.
 
+A kernel forked from the fork server (see :mod:`.zygote`) takes the same steps, with the
+same arguments, in :func:`run_forked`, then starts ipykernel in the same process instead
+of executing a new interpreter; it also marks itself not dumpable (nothing else running as
+its user can trace it or read its memory).
+
 Limits: ``RLIMIT_AS`` (``--memory-mb``: an allocation beyond it raises
 ``MemoryError``), ``RLIMIT_FSIZE`` (``--file-mb``), ``RLIMIT_NPROC`` (``--nproc``,
 for a dedicated ``--uid``), ``RLIMIT_CORE`` = 0.
@@ -37,6 +42,7 @@ import json
 import os
 import resource
 import sys
+import traceback
 
 from . import cgroups, jail
 
@@ -73,8 +79,13 @@ def create_private(path: str, uid: int | None, mode: int = 0o600) -> int:
     return fd
 
 
-def main(argv=None):
-    args = _parse(sys.argv[1:] if argv is None else argv)
+def prepare(args) -> str:
+    """Steps 1-5 up to the kernel itself (see the module's docstring); returns the path
+    of the kernel's connection file as the kernel sees it.
+
+    Run by root, in the namespaces of the submission; afterwards this process is the
+    kernel's user, in its jail, with its limits.
+    """
     with open(args.connection_file, "rb") as f:
         info = json.loads(f.read())
     if args.ip is not None:
@@ -105,7 +116,39 @@ def main(argv=None):
     _limit(resource.RLIMIT_FSIZE, args.file_mb * 2**20)
     _limit(resource.RLIMIT_CORE, 0)
     os.chdir(args.home)
+    return connection
+
+
+def main(argv=None):
+    args = _parse(sys.argv[1:] if argv is None else argv)
+    connection = prepare(args)
     os.execv(sys.executable, [sys.executable, "-m", "ipykernel_launcher", "-f", connection])
+
+
+def run_forked(argv: list[str]):
+    """Become the kernel in this process (a child of the fork server, see :mod:`.zygote`):
+    the same steps as :func:`main`, then ipykernel started here instead of executed.
+
+    ``argv`` is the launcher's command line without the program. Never returns.
+    """
+    import ipykernel_launcher
+    from ipykernel import kernelapp
+
+    connection = prepare(_parse(argv))
+    jail.not_dumpable()
+    # what ``python -m ipykernel_launcher -f CONNECTION`` shows the notebook
+    sys.argv = [ipykernel_launcher.__file__, "-f", connection]
+    code = 0
+    try:
+        kernelapp.launch_new_instance()
+    except SystemExit as err:
+        code = err.code if isinstance(err.code, int) else 1
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)  # nothing of the fork server's own exit handlers runs here
 
 
 if __name__ == "__main__":

@@ -26,7 +26,9 @@ tests, the masters, the submissions or the output folder.
     :mod:`.cgroups`); the kernel runs as an unprivileged user and the tests as
     another (one pair of uids per parallel slot, see :func:`kernel_uid` and
     :func:`tester_uid`), so the kernel cannot read the tests, write the
-    grader's files, or signal or trace the grader or the tests.
+    grader's files, or signal or trace the grader or the tests. Kernels and
+    tests are forked from the batch's fork servers (:mod:`.zygote`) into these
+    namespaces, jails and users, unless ``Settings(fork_server=False)``.
 ``"userns"``
     Not root, but unprivileged user namespaces are allowed: the same
     namespaces and jails inside ``unshare --user --map-root-user``. The kernel

@@ -140,6 +140,9 @@ def run_tests(bundle: Path, student) -> dict:
         str(bundle),
         "-W",
         "ignore",
+        # a failure's message is all that is kept (its crash line): no traceback with source,
+        # which pytest would read and parse again for every failing test
+        "--tb=line",
         str(bundle / "tests.py"),
     ]
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):

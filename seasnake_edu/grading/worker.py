@@ -49,7 +49,26 @@ def _parse(argv):
     p.add_argument(
         "--numba-cache", action="append", default=[], help="a folder of compiled kernels to copy"
     )
+    p.add_argument(
+        "--prepared",
+        type=Path,
+        default=None,
+        help="the batch's fork servers and taught references' overlays (JSON, see batch.py)",
+    )
     return p.parse_args(argv)
+
+
+def _prepared(args) -> dict:
+    """What the batch prepared once for all its submissions (``--prepared``): the fork
+    servers' sockets (``{"kernel": path, "tester": path}``) and, per set of taught
+    references, the files that replace them (``{"refs": [...], "overlays": [[source,
+    target], ...], "fork_server": path or null}``)."""
+    if args.prepared is None:
+        return {"fork_servers": {}, "blocked": []}
+    prepared = json.loads(args.prepared.read_text())
+    prepared.setdefault("fork_servers", {})
+    prepared.setdefault("blocked", [])
+    return prepared
 
 
 def _read_submission(path: Path):
@@ -90,27 +109,46 @@ def _copy_bundle(source: Path, dest: Path, sha256: str, group: int | None, jaile
         jail.bind(dest, dest)  # read-only from here on, for this worker too
 
 
-def _kernel_placement(args, name: str, overlays=()):
-    """A work area for kernels, in a jail of its own (``overlays``: see :mod:`.shortcuts`)."""
+#: The kernels' work area inside their jail (their home is ``home/`` in it).
+KERNEL_AREA = "seasnake"
+
+
+def kernel_jail(root, overlays, numba_folders, uid):
+    """A kernel's jail at ``root`` (see :mod:`.jail`), with ``overlays`` bound in, a work area
+    whose ``home`` is a tmpfs owned by ``uid`` and a copy of the compiled kernels there.
+
+    Returns (the jail, the work area), as this process sees them. The fork servers of
+    :mod:`.zygote` build theirs the same way, so that their children find every path where
+    a launched kernel finds it.
+    """
     from . import compiled, jail
-    from .kernel import NUMBA_CACHE, Placement
+
+    kernel_root = jail.build(root, overlays=overlays)
+    area = kernel_root / KERNEL_AREA
+    area.mkdir(mode=0o755)
+    jail.tmpfs(area / "home", 0o700, size="1g", uid=uid)
+    compiled.copy_cache(area / "home" / compiled.NUMBA_CACHE, numba_folders, uid=uid)
+    return kernel_root, area
+
+
+def _kernel_placement(args, name: str, overlays=(), fork_server=None):
+    """A work area for kernels, in a jail of its own (``overlays``: see :mod:`.shortcuts`;
+    ``fork_server``: the socket of the :mod:`.zygote` server its kernels are forked from)."""
+    from .kernel import Placement
 
     private = args.scratch / "private"
     if args.mode not in ("root", "userns"):
         area = args.scratch / f"area-{name}"
         area.mkdir(mode=0o755)
         return Placement(str(area), str(private), cgroup_procs=tuple(args.cgroup_procs))
-    kernel_root = jail.build(args.scratch / name, overlays=overlays)
-    area = kernel_root / "seasnake"
-    area.mkdir(mode=0o755)
-    jail.tmpfs(area / "home", 0o700, size="1g", uid=args.uid)
-    compiled.copy_cache(area / "home" / NUMBA_CACHE, args.numba_cache, uid=args.uid)
+    kernel_root, area = kernel_jail(args.scratch / name, overlays, args.numba_cache, args.uid)
     return Placement(
         area=str(area),
         private=str(private),
         jail=str(kernel_root),
         cgroup_procs=tuple(args.cgroup_procs),
         drop_capabilities=args.mode == "userns",
+        fork_server=fork_server if args.mode == "root" else None,
     )
 
 
@@ -130,7 +168,9 @@ def _prepare(args):
     _copy_bundle(args.bundle, tests, args.sha256, args.tester_uid, jailed)
     (scratch / "private").mkdir(mode=0o700)
     tester = [sys.executable, "-m", "seasnake_edu.grading.tester", "--sha256", args.sha256]
-    placement = _kernel_placement(args, "kernel")
+    placement = _kernel_placement(
+        args, "kernel", fork_server=_prepared(args)["fork_servers"].get("kernel")
+    )
     if not jailed:
         return placement, tester + ["--bundle", str(tests)], tests
     tester_root = jail.build(scratch / "tester", extra=[(str(tests), "/tests", False)])
@@ -153,6 +193,7 @@ class Kernels:
         from .kernel import SubmissionKernel
 
         self.args, self.limits, self.teaches = args, limits, teaches
+        self.prepared = {tuple(sorted(b["refs"])): b for b in _prepared(args)["blocked"]}
         self.clean = copy.deepcopy(notebook)  # the blocked kernels run the cells afresh
         self.first = SubmissionKernel(notebook, limits, first)
         self.blocked: dict[tuple, SubmissionKernel] = {}
@@ -176,11 +217,18 @@ class Kernels:
             )
             return None
         name = f"blocked-{len(self.blocked)}"
-        overlays = shortcuts.write(
-            shortcuts.plan(refs), self.args.scratch / "private" / f"{name}-files"
-        )
+        prepared = self.prepared.get(refs)
+        if prepared is not None:  # the batch wrote the replacements once for all submissions
+            overlays = [tuple(b) for b in prepared["overlays"]]
+            server = prepared.get("fork_server")
+        else:
+            overlays = shortcuts.write(
+                shortcuts.plan(refs), self.args.scratch / "private" / f"{name}-files"
+            )
+            server = None
         # nobody reads this kernel's outputs: the first kernel's are the executed notebook
-        placement = dataclasses.replace(_kernel_placement(self.args, name, overlays), figures=False)
+        placement = _kernel_placement(self.args, name, overlays, server)
+        placement = dataclasses.replace(placement, figures=False)
         kernel = SubmissionKernel(self.clean, self.limits, placement)
         kernel.run_cells()
         kernel.start_tests()
@@ -189,6 +237,12 @@ class Kernels:
     @property
     def restarts(self):
         return self.first.restarts + sum(k.restarts for k in self.blocked.values() if k)
+
+    def all_notes(self) -> list[str]:
+        """Notes of the kernels themselves (a kernel started without its fork server), then
+        those of the taught questions."""
+        kernels = [self.first, *(k for k in self.blocked.values() if k is not None)]
+        return [note for k in kernels for note in k.notes] + self.notes
 
     def close(self):
         self.first.close()
@@ -206,6 +260,9 @@ def _tester_env(jailed: bool) -> dict:
         "PATH": os.environ.get("PATH", "/usr/bin:/bin"),
         "PYTHONPATH": str(Path(seasnake_edu.__file__).resolve().parents[1]),
         "PYTHONDONTWRITEBYTECODE": "1",
+        # the tests need pytest alone: no third-party plugin loaded (nor the metadata of every
+        # installed package read to find them)
+        "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1",
         "HOME": "/tmp",
         "TMPDIR": "/tmp",
         "MPLCONFIGDIR": "/tmp/.matplotlib",
@@ -223,23 +280,42 @@ def _tester_env(jailed: bool) -> dict:
     return env
 
 
-def _serve_tests(kernels, command, log_path: Path) -> tuple[dict, str]:
+def _start_tester(command, log, fork_server, notes):
+    """The tester process, forked from ``fork_server`` if one is given and answers, else
+    started from ``command``. Returns (process, its stdin, its stdout)."""
+    env = _tester_env(jailed="--jail" in command)
+    if fork_server is not None:
+        from . import zygote
+
+        to_tests, tests_in = os.pipe()
+        tests_out, from_tests = os.pipe()
+        try:
+            proc = zygote.spawn(fork_server, command[3:], env, [to_tests, from_tests, log.fileno()])
+        except zygote.ForkServerError as err:
+            os.close(tests_in)
+            os.close(tests_out)
+            notes.append(f"tests started without their fork server ({err})")
+        else:
+            return proc, os.fdopen(tests_in, "wb"), os.fdopen(tests_out, "rb")
+        finally:
+            os.close(to_tests)
+            os.close(from_tests)
+    proc = subprocess.Popen(
+        command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, env=env, cwd="/"
+    )
+    return proc, proc.stdin, proc.stdout
+
+
+def _serve_tests(kernels, command, log_path: Path, fork_server=None) -> tuple[dict, str]:
     """Run the tester; answer its requests through the question's kernel (see
     :class:`Kernels`). Returns (outcomes, log tail)."""
     from .checks import StudentError
 
     with open(log_path, "wb") as log:
-        proc = subprocess.Popen(
-            command,
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=log,
-            env=_tester_env(jailed="--jail" in command),
-            cwd="/",
-        )
+        proc, to_tests, from_tests = _start_tester(command, log, fork_server, kernels.notes)
         outcomes = {}
         try:
-            for line in proc.stdout:
+            for line in from_tests:
                 try:
                     message = json.loads(line)
                 except ValueError:
@@ -256,13 +332,13 @@ def _serve_tests(kernels, command, log_path: Path) -> tuple[dict, str]:
                         answer = {"value": kernel.request(request, str(message.get("what")))}
                     except StudentError as err:
                         answer = {"error": str(err)}
-                proc.stdin.write((json.dumps(answer, allow_nan=True) + "\n").encode())
-                proc.stdin.flush()
+                to_tests.write((json.dumps(answer, allow_nan=True) + "\n").encode())
+                to_tests.flush()
         except BrokenPipeError:
             pass
         finally:
-            proc.stdin.close()
-            proc.stdout.close()
+            to_tests.close()
+            from_tests.close()
             proc.wait()
     tail = log_path.read_bytes()[-1500:].decode("utf-8", "replace").strip()
     return outcomes, tail
@@ -295,9 +371,10 @@ def grade(args) -> dict:
         records = kernels.first.run_cells()
         kernels.first.start_tests()
         log = args.scratch / "private" / "tests.log"
-        outcomes, tester_log = _serve_tests(kernels, tester, log)
+        server = _prepared(args)["fork_servers"].get("tester") if args.mode == "root" else None
+        outcomes, tester_log = _serve_tests(kernels, tester, log, server)
         result["restarts"] = kernels.restarts
-        notes += kernels.notes
+        notes += kernels.all_notes()
     finally:
         kernels.close()
     result["cells"] = [
@@ -328,7 +405,32 @@ def grade(args) -> dict:
     return result
 
 
+#: Optional checkers of string formats that jsonschema imports with itself when they are
+#: installed; the notebook schema checks no format, so none is ever used reading a notebook.
+#: rfc3987_syntax alone builds an IRI parser on import (about 2 s of a grading process's
+#: start), the others take 0.1 s together.
+FORMAT_CHECKERS = (
+    "rfc3987_syntax",
+    "rfc3986_validator",
+    "rfc3339_validator",
+    "isoduration",
+    "uri_template",
+    "webcolors",
+    "jsonpointer",
+    "fqdn",
+)
+
+
+def _lighter_nbformat():
+    """Keep jsonschema's optional format checkers (:data:`FORMAT_CHECKERS`) out of this
+    process: their imports fail, and jsonschema goes on without them."""
+    if "jsonschema" not in sys.modules:
+        for name in FORMAT_CHECKERS:
+            sys.modules.setdefault(name, None)
+
+
 def main(argv=None):
+    _lighter_nbformat()
     args = _parse(sys.argv[1:] if argv is None else argv)
     out = sys.stdout
     try:
