@@ -8,8 +8,10 @@ descriptor of a server's, is not dumpable, starts from the server's state and no
 previous child's, and that a kernel that signals everything it can harms nobody else.
 """
 
+import dataclasses
 import json
 import os
+import shutil
 
 import nbformat
 import pytest
@@ -214,16 +216,18 @@ def test_no_server_means_a_clear_error():
         zygote.spawn("/nonexistent/no-such-server.sock", ["--x"], {})
 
 
-def test_a_kernel_whose_server_is_gone_is_launched_and_says_so(tmp_path):
+def test_a_kernel_whose_server_is_gone_is_launched_and_says_so():
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 6 * 7")])
-    (tmp_path / "area").mkdir()
-    (tmp_path / "private").mkdir(mode=0o700)
-    placement = Placement(
-        area=str(tmp_path / "area"),
-        private=str(tmp_path / "private"),
-        fork_server=str(tmp_path / "gone.sock"),
+    # short folders, as the grader's own are: pytest's tmp_path can exceed a Unix socket's
+    # 100-byte path once the kernel's run and ipc folders are added to it
+    base = Placement.temporary()
+    placement = dataclasses.replace(
+        base, fork_server=os.path.join(os.path.dirname(base.area), "gone.sock")
     )
-    with SubmissionKernel(nb, Limits(cell_timeout=30), placement) as kernel:
-        assert [r.status for r in kernel.run_cells()] == ["ok"]
-        assert KernelStudent(kernel).eval("x") == 42
-        assert len(kernel.notes) == 1 and "without its fork server" in kernel.notes[0]
+    try:
+        with SubmissionKernel(nb, Limits(cell_timeout=30), placement) as kernel:
+            assert [r.status for r in kernel.run_cells()] == ["ok"]
+            assert KernelStudent(kernel).eval("x") == 42
+            assert len(kernel.notes) == 1 and "without its fork server" in kernel.notes[0]
+    finally:
+        shutil.rmtree(os.path.dirname(base.area), ignore_errors=True)
