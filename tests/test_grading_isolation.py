@@ -166,8 +166,10 @@ def test_course_masters_and_other_students_are_out_of_sight(as_root):
 def test_memory_is_limited_for_all_the_submissions_processes_together(as_root):
     row = as_root["rows"]["d_memory_spread"]
     held, alive = (int(x) for x in as_root["reports"]["d_memory_spread"]["held"][0].split()[::2])
-    # 4 children of 500 MB each fit under RLIMIT_AS (1536 MB per process), not together
-    assert held <= 2 and alive <= 2, (held, alive)
+    # 4 children of 600 MB each fit under RLIMIT_AS (1536 MB per process), not together: at
+    # most 2 survive. `held` counts the children that ever got their memory: the OOM killer
+    # may take one that already held it and let a later one have it, so it can reach 3.
+    assert alive <= 2 and held <= 3, (held, alive)
     memory = row["result"]["memory"]
     assert memory["oom_kills"] >= 1 and memory["peak_mb"] <= MEMORY_MB * 1.01, memory
 
