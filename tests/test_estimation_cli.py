@@ -150,3 +150,43 @@ def test_synthetic_trials_with_friction_and_moving_noise():
     assert earlier.info.get("world_motion", "prescribed") == "prescribed"
     with pytest.raises(ValueError, match="synthetic must be one of"):
         load_trials("synthetic", duration=0.5, seeds=1, synthetic="friction")
+
+
+def _constructed_row(label, in_shape):
+    ours = np.array([[1.0, 2.0, 3.0], [1.5, 2.5, 3.5]])
+    why = "yes" if in_shape else "no: pitch worse (report alike)"
+    return E.Row(label, ours, (4.0, 4.3, 59.1), "Baseline", None, None, in_shape, why)
+
+
+def test_page_says_why_rows_are_not_in_shape(tmp_path):
+    from seasnake_edu.estimation import report as R
+
+    rows = {
+        "4.4": [
+            E.Row("Baseline", np.ones((2, 3)), None, None, None, None, None, "reference row"),
+            _constructed_row("Missing 4 Modules", False),
+        ],
+        "4.3": [_constructed_row("25% Missing", True), _constructed_row("Made Up", False)],
+    }
+    text = R.write_page(tmp_path, [], rows, [], "simulator").read_text()
+    cause = R.NOT_IN_SHAPE_CAUSES["4.4", "Missing 4 Modules"]
+    assert f"- **Missing 4 Modules**: {cause}" in text
+    assert "- **Made Up**: no cause measured yet." in text
+    assert "**25% Missing**" not in text and "**Baseline**" not in text  # in shape, reference
+    # causes measured on the simulator are not offered for other trials
+    other = R.write_page(tmp_path, [], rows, [], "synthetic").read_text()
+    assert cause not in other and "not measured for synthetic trials" in other
+    assert "Why not" not in R.write_page(tmp_path, [], rows, []).read_text()
+
+
+def test_every_cause_names_a_table_row_or_figure():
+    from seasnake_edu.estimation import report as R
+
+    figures = {"Fig. 4.7", "Fig. 4.9"}
+    for table, label in R.NOT_IN_SHAPE_CAUSES:
+        if table in figures:
+            assert label == "*"
+            continue
+        assert table in R.TITLES, table
+        labels = E.REPORT_FIG_4_9 if table == "4.9" else E.REPORT[table]
+        assert label == "*" or label in labels, (table, label)

@@ -165,6 +165,9 @@ def test_scaled_sigma_points_keep_the_state_s_mean_and_covariance(trial, kind):
     assert np.all(np.abs(scaled[:2] - unscaled[:2]) < 0.5) and scaled[2] < 10, (scaled, unscaled)
     with pytest.raises(ValueError, match="only for the UKF"):
         SnakeEstimator(trial.n_modules, filter="ekf", sigma_alpha=0.1)
-    for bad in ({"sigma_alpha": 0.0}, {"sigma_alpha": np.inf}, {"sigma_beta": -1.0}):
-        with pytest.raises(ValueError, match="sigma_"):
+    bad_values = ({"sigma_alpha": 0.0}, {"sigma_alpha": np.inf}, {"sigma_beta": -1.0},
+                  {"sigma_alpha": "small"}, {"sigma_beta": [2.0]})  # fmt: skip
+    for bad in bad_values:
+        (name,) = bad
+        with pytest.raises(ValueError, match=f"{name} must be a finite number"):
             SnakeEstimator(trial.n_modules, filter=kind, **bad)

@@ -129,6 +129,7 @@ def compute(what, tables=ALL_TABLES, source="synthetic", duration=30.0, seeds=5,
     trials = R.load_trials(source, duration, seeds, kind_list, error_floor, synthetic)
     estimator_args = {} if process_noise is None else {"process_noise": process_noise}
     ex = E.Experiments(trials, **estimator_args)
+    form = process_noise or "all_states"
     header = _header(trials, source, duration, error_floor, estimator_args)
     if source == "synthetic" and synthetic == "moving":
         header[0] += " World motion from friction, noise growing with the rate (MOVING_NOISE)."
@@ -144,6 +145,9 @@ def compute(what, tables=ALL_TABLES, source="synthetic", duration=30.0, seeds=5,
             results[tid] = rows
             echo("")
             echo(R.format_text(tid, rows))
+            off = [r.label for r in rows if r.in_shape is False]
+            for line in R.causes_not_in_shape(tid, off, source, form) if off else ():
+                echo("  " + line[2:].replace("**", ""))
             if tid == "4.4":
                 mae, within, _ = ex.silent_joint()
                 echo(
@@ -184,7 +188,7 @@ def compute(what, tables=ALL_TABLES, source="synthetic", duration=30.0, seeds=5,
             + (f" --process-noise {process_noise}" if process_noise else "")
             + "`."
         ]
-        page = R.write_page(out, header, results, figures)
+        page = R.write_page(out, header, results, figures, source, form)
         echo(f"wrote {page}")
     c1, w1 = R.cpu_clock()
     echo(f"total: {c1 - c0:.0f} s CPU, {w1 - w0:.0f} s wall")

@@ -103,6 +103,105 @@ def load_trials(source="synthetic", duration=30.0, seeds=5, kinds=("mixed",), er
     return trials
 
 
+CAUSES_MEASURED_ON = ("simulator", "all_states")
+"""The trials' source and the process-noise form on which :data:`NOT_IN_SHAPE_CAUSES` were
+measured (the page of ``seasnake-edu estimate report --source simulator``)."""
+
+NOT_IN_SHAPE_CAUSES = {
+    ("4.2", "*"): (
+        "yaw is not worse without the state-based adjustment, paired trial by trial. Here the "
+        "adjustment changes the accelerometers' weight and the process gains on ω̇ and θ̈ only "
+        "(the gyros' deviation is the same in both rows), while the report credits it with "
+        "trusting the gyros more in fast motions. Roll and pitch are alike, as the report's."
+    ),
+    ("4.3", "50% Missing"): (
+        "roll is 1.27 times the baseline's, just under the rule's 1.3 (the report's 1.75), and "
+        "yaw 1.7 times but within the spread between trials (the paired 95 % interval of the "
+        "difference includes 0)."
+    ),
+    ("4.4", "Missing 4 Modules"): (
+        "pitch is worse: the silent joints' shape error seen through the virtual chassis, "
+        "which is computed from the joint angles; in the head frame the same runs cost "
+        "nothing (3.1 / 2.6 / 7.7° silent against 2.7 / 2.6 / 7.3° clean). Yaw is "
+        "alike: the report lost its yaw (59°), ours drifts on some trials only. The silent "
+        "joints' band is over-confident (Fig. 4.7)."
+    ),
+    ("4.5", "Outlier Detection OFF"): (
+        "pitch is 1.8 times the clean one's; the report's 1.24 times is just under the rule's "
+        "1.3, so the report's is 'alike'. Yaw is alike because one trial of five loses it "
+        "(87°) and the spread is as large as the mean."
+    ),
+    ("4.6", "*"): (
+        "the head-fixed frames are better in roll than the virtual chassis, not worse. It is "
+        "not the error floor (without it: 2.6 against 4.3°) nor the frame's arithmetic: on "
+        "synthetic trials with perfect sensors the chassis is far better (roll 0.9 against "
+        "9.0° in the head frame), as in the report. What costs the chassis its roll is in "
+        "the simulated trials (their motion or their IMUs). Yaw is alike: the SSUKF's yaw in "
+        "the chassis varies between trials by as much as its mean."
+    ),
+    ("4.9", "1 IMUs"): (
+        "with the head's IMU alone the estimator loses roll in some gaits even when the "
+        "accelerometers read gravity only (11.6°), which no sensor error explains; the "
+        "report's roll and pitch stay flat."
+    ),
+    ("4.9", "2 IMUs"): "as with 1 IMU: roll is lost in some gaits, with no sensor error.",
+    ("4.9", "4 IMUs"): "yaw is alike because one trial of five loses it (94°).",
+    ("Fig. 4.9", "*"): (
+        "the rows of Table 4.9: with the head's IMU alone, or two, the estimator loses roll in "
+        "some gaits even when the accelerometers read gravity only, and with four one trial "
+        "of five loses its yaw."
+    ),
+    ("Fig. 4.7", "*"): (
+        "the band is over-confident because of a slow, gait-shaped error of the estimate "
+        "that no white noise describes, not the sensors' noise: with the simulator's true IMU "
+        "readings the band still covers 74–81 %, and no sigma-point scaling, accelerometer "
+        "floor or process noise on the joints' angle, rate or acceleration brings the "
+        "SSUKF's above 84 % (the UKF's 94 %, with a band 18° wide). On synthetic trials the "
+        "EKF covers 98.6 % with the silent joints' process noise. Reading the silent joints' "
+        "commanded angles "
+        "(SIMULATOR_NOISE_DRIVEN_SILENT) covers 95 % with a 2.4° error, but misleads the "
+        "filter when modules reboot and go limp, so it is not the default."
+    ),
+}
+"""Why rows and figures are not in shape, as measured on :data:`CAUSES_MEASURED_ON` (the
+measurements are in the repository's ``benchmarks/RESULTS.md``, section Estimation). Keyed by
+(table or figure, row label, or ``"*"`` for every row)."""
+
+
+def causes_not_in_shape(table, labels, source, process_noise="all_states") -> list[str]:
+    """Markdown bullets for the rows (or the figure) not in shape: the cause measured for them.
+
+    ``labels`` are the labels of the rows not in shape (for a figure, ``["*"]``); rows of
+    one cause share a bullet. For trials and settings other than :data:`CAUSES_MEASURED_ON`,
+    or rows without a measured cause, the bullet says so rather than guess.
+
+    Examples
+    --------
+    >>> causes_not_in_shape("4.9", ["4 IMUs"], "simulator")[0].startswith("- **4 IMUs**: yaw")
+    True
+    >>> causes_not_in_shape("4.2", ["EKF", "UKF"], "simulator")[0][:20]
+    '- **EKF, UKF**: yaw '
+    >>> causes_not_in_shape("4.9", ["4 IMUs"], "synthetic")[0][:52]
+    '- **4 IMUs**: not measured for synthetic trials with'
+    """
+    if (source, process_noise) != CAUSES_MEASURED_ON:
+        causes = {label: (
+            f"not measured for {source} trials with process noise {process_noise} (causes "
+            f"are measured for {CAUSES_MEASURED_ON[0]} trials with {CAUSES_MEASURED_ON[1]})."
+        ) for label in labels}  # fmt: skip
+    else:
+        causes = {
+            label: NOT_IN_SHAPE_CAUSES.get(
+                (table, label), NOT_IN_SHAPE_CAUSES.get((table, "*"), "no cause measured yet.")
+            )
+            for label in labels
+        }
+    by_cause = {}
+    for label, cause in causes.items():
+        by_cause.setdefault(cause, []).append(table if label == "*" else label)
+    return [f"- **{', '.join(names)}**: {cause}" for cause, names in by_cause.items()]
+
+
 TITLES = {
     "4.1": "Filter Performance Comparison",
     "4.2": "Filter Performance - Without Dynamic Noise Adjustment",
@@ -505,9 +604,11 @@ def figure_b10(out: Path, cycles=6, on=10.0, off=10.0, effort=6.0) -> Figure:
     )
 
 
-def write_page(out: Path, header: list[str], tables: dict, figures: list[Figure]) -> Path:
+def write_page(out: Path, header: list[str], tables: dict, figures: list[Figure],
+               source=None, process_noise="all_states") -> Path:  # fmt: skip
     """One Markdown page: the settings, the rule, each table, each figure beside the
-    report's."""
+    report's; with the trials' ``source``, why each row or figure not in shape is not
+    (:func:`causes_not_in_shape`)."""
     lines = ["# The report's estimation results, reproduced", "", *header, ""]
     if tables:
         lines += ["## Tables", "", E.SHAPE_RULE, ""]
@@ -516,12 +617,22 @@ def write_page(out: Path, header: list[str], tables: dict, figures: list[Figure]
             n_ok = sum(1 for r in rows if r.in_shape)
             n_all = sum(1 for r in rows if r.in_shape is not None)
             lines += [f"In shape: {n_ok} of {n_all} compared rows.", ""]
+            off = [r.label for r in rows if r.in_shape is False]
+            if source is not None and off:
+                lines += ["Why not:", "", *causes_not_in_shape(tid, off, source, process_noise)]
+                lines.append("")
     if figures:
         lines += ["## Figures", "", "| figure | the report's | ours (measured) | in shape |",
                   "|---|---|---|---|"]  # fmt: skip
         for f in figures:
             lines.append(f"| {f.number} | {f.report} | {f.ours} | {f.why} |")
         lines.append("")
+        off = [f for f in figures if not f.in_shape]
+        if source is not None and off:
+            lines += ["Why not:", ""]
+            for f in off:
+                lines += causes_not_in_shape(f"Fig. {f.number}", ["*"], source, process_noise)
+            lines.append("")
         for f in figures:
             lines += [f"### Fig. {f.number}", "", f"![Fig. {f.number}, ours]({f.path.name})", ""]
     path = out / "report.md"

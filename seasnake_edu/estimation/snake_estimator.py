@@ -47,6 +47,18 @@ the neighbours' IMUs to correct a joint that stays silent; after it, a joint tha
 reported is left to the filter."""
 
 
+def _scaling(name, value, positive):
+    """A sigma-point scaling parameter as a float: finite, and > 0 (or >= 0)."""
+    allowed = "> 0" if positive else ">= 0"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = np.nan
+    if not (np.isfinite(x) and (x > 0 if positive else x >= 0)):
+        raise ValueError(f"{name} must be a finite number {allowed}, got {value!r}")
+    return x
+
+
 class SnakeEstimator:
     """Orientation and shape of a snake from its encoders, accelerometers and gyros.
 
@@ -188,17 +200,11 @@ class SnakeEstimator:
         if filter == "ekf" and (sigma_alpha is not None or sigma_beta is not None):
             raise ValueError("sigma_alpha and sigma_beta scale sigma points: only for the UKF "
                              f"and SSUKF, not filter={filter!r}")  # fmt: skip
-        scaling = {}
-        for name, value in (("alpha", sigma_alpha), ("beta", sigma_beta)):
-            if value is not None:
-                value = float(value)
-                if not (np.isfinite(value) and (value > 0 if name == "alpha" else value >= 0)):
-                    allowed = "> 0" if name == "alpha" else ">= 0"
-                    raise ValueError(
-                        f"sigma_{name} must be a finite number {allowed}, got {value!r}"
-                    )
-                scaling[name] = value
-        self._sigma_scaling = scaling
+        self._sigma_scaling = {}
+        if sigma_alpha is not None:
+            self._sigma_scaling["alpha"] = _scaling("sigma_alpha", sigma_alpha, positive=True)
+        if sigma_beta is not None:
+            self._sigma_scaling["beta"] = _scaling("sigma_beta", sigma_beta, positive=False)
         if noise is None:
             noise = NoiseSettings()
         elif isinstance(noise, str):

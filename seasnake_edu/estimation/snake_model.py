@@ -119,6 +119,13 @@ class NoiseSettings:
     modules rebooting). So no preset for a robot that may reboot has it: the defaults and
     :data:`SIMULATOR_NOISE` have none; :data:`SIMULATOR_NOISE_DRIVEN_SILENT` has it calibrated
     on the simulator's trials, for modules known to be still driven.
+
+    ``silent_joint_angle`` is the one setting for silent joints in :data:`SIMULATOR_NOISE`
+    (0.03). On synthetic trials the same 0.03 lets the EKF's 3σ band, or the SSUKF's with
+    ``sigma_alpha=0.1, sigma_beta=2`` (:class:`~seasnake_edu.estimation.SnakeEstimator`),
+    cover silent joints 97-99 % of the time; the defaults keep None because with the
+    default, unscaled SSUKF it widens the joints' error (1.2 to 5.2°) for 84 % coverage
+    (``benchmarks/RESULTS.md``, Estimation, item 2d).
     """
 
     accel_world: float = 4.0  # (m/s²)²/s  on a
