@@ -145,8 +145,10 @@ def test_command_lifetime_validation_and_size_checks():
 
 
 def test_realtime_mode_paces_to_the_wall_clock():
-    group = sim.Group(RecordingBackend(), feedback_frequency=100.0, realtime=True)
+    # the clock starts with the group, so the wall time is counted from before it is made
+    # (counted from after, a loaded machine's delay in between shortened the ten periods)
     start = time.perf_counter()
+    group = sim.Group(RecordingBackend(), feedback_frequency=100.0, realtime=True)
     for _ in range(10):
         group.get_next_feedback()
     assert time.perf_counter() - start >= 0.09  # ten periods of 10 ms, never less
