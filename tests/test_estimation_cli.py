@@ -177,6 +177,7 @@ def test_page_says_why_rows_are_not_in_shape(tmp_path):
     other = R.write_page(tmp_path, [], rows, [], "synthetic").read_text()
     assert cause not in other and "not measured for synthetic trials" in other
     assert "Why not" not in R.write_page(tmp_path, [], rows, []).read_text()
+    assert text.count(R.WHY_NOT) == 2  # one heading under each table with a row not in shape
 
 
 def test_every_cause_names_a_table_row_or_figure():

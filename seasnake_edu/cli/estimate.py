@@ -146,8 +146,10 @@ def compute(what, tables=ALL_TABLES, source="synthetic", duration=30.0, seeds=5,
             echo("")
             echo(R.format_text(tid, rows))
             off = [r.label for r in rows if r.in_shape is False]
-            for line in R.causes_not_in_shape(tid, off, source, form) if off else ():
-                echo("  " + line[2:].replace("**", ""))
+            if off:
+                echo(R.WHY_NOT)
+            for names, cause in R.causes_not_in_shape(tid, off, source, form) if off else ():
+                echo(f"  {', '.join(names)}: {cause}")
             if tid == "4.4":
                 mae, within, _ = ex.silent_joint()
                 echo(

@@ -107,6 +107,10 @@ CAUSES_MEASURED_ON = ("simulator", "all_states")
 """The trials' source and the process-noise form on which :data:`NOT_IN_SHAPE_CAUSES` were
 measured (the page of ``seasnake-edu estimate report --source simulator``)."""
 
+WHY_NOT = "Why not (as measured on five 20 s simulator trials, benchmarks/RESULTS.md):"
+"""The heading of the causes: they were measured on those trials, and a shorter or smaller
+run's rows may miss the report's shape for other reasons."""
+
 NOT_IN_SHAPE_CAUSES = {
     ("4.2", "*"): (
         "yaw is not worse without the state-based adjustment, paired trial by trial. Here the "
@@ -158,8 +162,8 @@ NOT_IN_SHAPE_CAUSES = {
         "floor or process noise on the joints' angle, rate or acceleration brings the "
         "SSUKF's above 84 % (the UKF's 94 %, with a band 18° wide). On synthetic trials the "
         "EKF covers 98.6 % with the silent joints' process noise. Reading the silent joints' "
-        "commanded angles "
-        "(SIMULATOR_NOISE_DRIVEN_SILENT) covers 95 % with a 2.4° error, but misleads the "
+        "commanded angles (SIMULATOR_NOISE_DRIVEN_SILENT) covers 95 % with a 2.4° error, "
+        "but misleads the "
         "filter when modules reboot and go limp, so it is not the default."
     ),
 }
@@ -168,27 +172,29 @@ measurements are in the repository's ``benchmarks/RESULTS.md``, section Estimati
 (table or figure, row label, or ``"*"`` for every row)."""
 
 
-def causes_not_in_shape(table, labels, source, process_noise="all_states") -> list[str]:
-    """Markdown bullets for the rows (or the figure) not in shape: the cause measured for them.
+def causes_not_in_shape(table, labels, source, process_noise="all_states") -> list[tuple]:
+    """The causes measured for the rows (or the figure) not in shape: ``(names, cause)`` pairs,
+    rows of one cause together.
 
-    ``labels`` are the labels of the rows not in shape (for a figure, ``["*"]``); rows of
-    one cause share a bullet. For trials and settings other than :data:`CAUSES_MEASURED_ON`,
-    or rows without a measured cause, the bullet says so rather than guess.
+    ``labels`` are the labels of the rows not in shape (for a figure, ``["*"]``, named by
+    ``table``). For trials and settings other than :data:`CAUSES_MEASURED_ON`, or rows without
+    a measured cause, the cause says so rather than guess.
 
     Examples
     --------
-    >>> causes_not_in_shape("4.9", ["4 IMUs"], "simulator")[0].startswith("- **4 IMUs**: yaw")
-    True
-    >>> causes_not_in_shape("4.2", ["EKF", "UKF"], "simulator")[0][:20]
-    '- **EKF, UKF**: yaw '
-    >>> causes_not_in_shape("4.9", ["4 IMUs"], "synthetic")[0][:52]
-    '- **4 IMUs**: not measured for synthetic trials with'
+    >>> causes_not_in_shape("4.9", ["4 IMUs"], "simulator")[0][0]
+    ['4 IMUs']
+    >>> [names for names, _ in causes_not_in_shape("4.2", ["EKF", "UKF"], "simulator")]
+    [['EKF', 'UKF']]
+    >>> causes_not_in_shape("4.9", ["4 IMUs"], "synthetic")[0][1][:33]
+    'not measured for synthetic trials'
     """
     if (source, process_noise) != CAUSES_MEASURED_ON:
-        causes = {label: (
+        unmeasured = (
             f"not measured for {source} trials with process noise {process_noise} (causes "
             f"are measured for {CAUSES_MEASURED_ON[0]} trials with {CAUSES_MEASURED_ON[1]})."
-        ) for label in labels}  # fmt: skip
+        )
+        causes = dict.fromkeys(labels, unmeasured)
     else:
         causes = {
             label: NOT_IN_SHAPE_CAUSES.get(
@@ -199,7 +205,11 @@ def causes_not_in_shape(table, labels, source, process_noise="all_states") -> li
     by_cause = {}
     for label, cause in causes.items():
         by_cause.setdefault(cause, []).append(table if label == "*" else label)
-    return [f"- **{', '.join(names)}**: {cause}" for cause, names in by_cause.items()]
+    return [(names, cause) for cause, names in by_cause.items()]
+
+
+def _cause_bullets(causes) -> list[str]:
+    return [f"- **{', '.join(names)}**: {cause}" for names, cause in causes]
 
 
 TITLES = {
@@ -619,7 +629,8 @@ def write_page(out: Path, header: list[str], tables: dict, figures: list[Figure]
             lines += [f"In shape: {n_ok} of {n_all} compared rows.", ""]
             off = [r.label for r in rows if r.in_shape is False]
             if source is not None and off:
-                lines += ["Why not:", "", *causes_not_in_shape(tid, off, source, process_noise)]
+                causes = causes_not_in_shape(tid, off, source, process_noise)
+                lines += [WHY_NOT, "", *_cause_bullets(causes)]
                 lines.append("")
     if figures:
         lines += ["## Figures", "", "| figure | the report's | ours (measured) | in shape |",
@@ -629,9 +640,10 @@ def write_page(out: Path, header: list[str], tables: dict, figures: list[Figure]
         lines.append("")
         off = [f for f in figures if not f.in_shape]
         if source is not None and off:
-            lines += ["Why not:", ""]
+            lines += [WHY_NOT, ""]
             for f in off:
-                lines += causes_not_in_shape(f"Fig. {f.number}", ["*"], source, process_noise)
+                causes = causes_not_in_shape(f"Fig. {f.number}", ["*"], source, process_noise)
+                lines += _cause_bullets(causes)
             lines.append("")
         for f in figures:
             lines += [f"### Fig. {f.number}", "", f"![Fig. {f.number}, ours]({f.path.name})", ""]
